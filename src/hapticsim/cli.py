@@ -1,0 +1,136 @@
+"""The `hapticsim` command line: bench | tune | train | run | calibrate.
+
+User mistakes (unknown options, bad values, missing files) print one line starting
+with ``hapticsim: error:`` and exit with status 2; set HAPTICSIM_DEBUG=1 for a
+traceback. Ctrl-C exits with 130 after finished work has been written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Sequence
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, not usage plus a message."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    """Options every grid-running command shares: seeds, jobs, results file, Rerun."""
+    parser.add_argument("--seeds", type=_positive_int, default=None,
+                        help="number of seeds per cell (seeds 0..N-1)")
+    parser.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
+                        help="parallel worker processes (default: all cores)")
+    parser.add_argument("--out", default=None, metavar="FILE.jsonl",
+                        help="results file, one JSON line per trial, appended as trials finish")
+    parser.add_argument("--resume", action="store_true",
+                        help="skip trials already in --out and append the rest")
+    parser.add_argument("--rerun", default=None, metavar="FILE.rrd",
+                        help="save a Rerun recording of every trial (no viewer needed)")
+    parser.add_argument("--rerun-spawn", action="store_true",
+                        help="open the Rerun viewer and stream to it (where one exists)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hapticsim import __version__
+    from hapticsim.bench import SYSTEMS, load_system
+
+    parser = _Parser(prog="hapticsim", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"hapticsim {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    bench = commands.add_parser("bench", help="compare controllers by the papers' metrics")
+    systems = bench.add_subparsers(dest="system", metavar="SYSTEM", parser_class=_Parser)
+    for name in sorted(SYSTEMS):
+        system = load_system(name)
+        sub = systems.add_parser(name, help=system.help, description=system.help)
+        system.add_arguments(sub)
+        _add_run_options(sub)
+
+    for name, text in _EXTENSION_COMMANDS.items():
+        sub = commands.add_parser(name, help=text)
+        sub.add_argument("target", nargs="?", help="what to " + name)
+    return parser
+
+
+#: Commands whose targets arrive with later work; each lists what it can do today.
+_EXTENSION_COMMANDS: dict[str, str] = {
+    "tune": "tune a controller from preferences (GLISp)",
+    "train": "train a learned controller or an RL baseline",
+    "run": "run one live or simulated session",
+    "calibrate": "calibrate a user's myocontrol (NMF) or a device",
+}
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    from hapticsim.bench import load_system
+    from hapticsim.bench.runner import run_trials
+    from hapticsim.recording import Recorder
+
+    system = load_system(args.system)
+    trials, trial_fn = system.build(args)
+    recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
+    records: list[dict] = []
+    try:
+        records = run_trials(trials, trial_fn, out=args.out, jobs=args.jobs, resume=args.resume,
+                             recorder=recorder, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        where = f" in {args.out}" if args.out else ""
+        print(f"\nhapticsim: interrupted; finished trials are kept{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        recorder.close()
+    print(system.summarize(records, args))
+    if args.out:
+        print(f"results: {args.out}")
+    if args.rerun:
+        print(f"rerun recording: {args.rerun}")
+    errors = [r for r in records if r.get("status") != "ok"]
+    if errors:
+        print(f"hapticsim: {len(errors)} trial(s) failed; first: {errors[0]['error'].splitlines()[0]}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        if args.command == "bench":
+            if args.system is None:
+                parser.error("bench needs a SYSTEM")
+            return _run_bench(args)
+        parser.error(f"'{args.command}' has no targets available in this version")
+    except (ValueError, FileNotFoundError, FileExistsError) as exc:
+        if os.environ.get("HAPTICSIM_DEBUG"):
+            raise
+        print(f"hapticsim: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""The one seam between tasks and what they control: the `Plant` protocol.
+
+A plant is a MuJoCo simulation, a hardware device or a replayed recording. Every
+plant reads its sensors into the same frozen `SensorFrame`, so controllers and the
+simulated person never know which plant they run on (see DESIGN.md, "The one seam").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+#: Fingers that carry a force sensor in the AR10 tripod, in this order everywhere.
+TRIPOD_FINGERS: tuple[str, ...] = ("thumb", "index", "middle")
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=np.float64, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """One synchronous read of a hand's sensors.
+
+    Attributes:
+        time_s: plant time of the read, seconds since reset.
+        fingertip_force_n: (3, 3) tared fingertip forces [N], rows thumb/index/middle,
+            columns the sensor's x, y, z axes.
+        joint_pos_rad: (n_J,) measured joint positions [rad].
+        faults: names of active faults (empty when healthy).
+    """
+
+    time_s: float
+    fingertip_force_n: np.ndarray
+    joint_pos_rad: np.ndarray
+    faults: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "fingertip_force_n", _readonly(self.fingertip_force_n))
+        object.__setattr__(self, "joint_pos_rad", _readonly(self.joint_pos_rad))
+        if self.fingertip_force_n.shape != (len(TRIPOD_FINGERS), 3):
+            raise ValueError(
+                f"fingertip_force_n must have shape (3, 3), got {self.fingertip_force_n.shape}"
+            )
+
+    @property
+    def force_magnitude_n(self) -> np.ndarray:
+        """|f_i| of Eq. 1 of the AR10 paper for thumb, index, middle [N]."""
+        return np.sqrt(np.sum(self.fingertip_force_n**2, axis=1))
+
+
+@dataclass(frozen=True)
+class HandCommand:
+    """Joint position references for the hand's servos [rad], shape (n_J,)."""
+
+    joint_ref_rad: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joint_ref_rad", _readonly(self.joint_ref_rad))
+        if not np.all(np.isfinite(self.joint_ref_rad)):
+            raise ValueError("joint_ref_rad contains NaN or inf")
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """What every environment needs from the thing it controls."""
+
+    control_dt_s: float
+
+    def reset(self, seed: int | None = None) -> SensorFrame:
+        """Go to the safe starting state and return the first frame."""
+
+    def apply(self, command: HandCommand) -> None:
+        """Set the command held until the next `step`."""
+
+    def step(self) -> SensorFrame:
+        """Advance one control period and return the frame read at its end."""
+
+    def close(self) -> None:
+        """Release resources; a hardware plant goes to its safe state."""

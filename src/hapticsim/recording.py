@@ -1,0 +1,133 @@
+"""Rerun recording of trials: signals are buffered during a trial and sent as columns.
+
+One `rr.log` call costs about 100 us here while `send_columns` sends 10,000 points in
+about 2 ms, so envs and benches never log per step: they fill a `SignalBuffer` (a few
+list appends per step) and hand it to a `Recorder` when the trial ends.
+
+Entity layout: ``<prefix>/<signal>`` for scalars (one entity per column of a
+multi-column signal, named by its labels), ``<prefix>/bodies/<name>`` for 3-D
+transforms. Time lives on the ``time`` timeline (seconds) and the ``step`` sequence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+
+@dataclass
+class SignalBuffer:
+    """Per-step samples of named signals for one trial.
+
+    `add(time_s, **signals)` appends one sample of every named signal; each signal
+    keeps the same shape from step to step. `labels` names the columns of a
+    vector-valued signal (e.g. ``force_n=("thumb", "index", "middle")``).
+    """
+
+    labels: dict[str, Sequence[str]] = field(default_factory=dict)
+    time_s: list[float] = field(default_factory=list)
+    samples: dict[str, list] = field(default_factory=dict)
+
+    def add(self, time_s: float, **signals: float | np.ndarray) -> None:
+        self.time_s.append(float(time_s))
+        for name, value in signals.items():
+            self.samples.setdefault(name, []).append(value)
+
+    def as_arrays(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Times (n,) and each signal as an (n,) or (n, k) float array."""
+        arrays = {k: np.asarray(v, dtype=np.float64) for k, v in self.samples.items()}
+        for name, array in arrays.items():
+            if len(array) != len(self.time_s):
+                raise ValueError(f"signal {name!r} has {len(array)} samples, times have {len(self.time_s)}")
+        return np.asarray(self.time_s, dtype=np.float64), arrays
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+
+class Recorder:
+    """Writes trials to a Rerun recording: a file (`path`), a viewer (`spawn`), or nothing.
+
+    A disabled recorder (neither given) does no work at all, so callers may call it
+    unconditionally. Uses its own `RecordingStream`, never rerun's global one.
+    """
+
+    def __init__(self, path: str | Path | None = None, spawn: bool = False,
+                 application_id: str = "hapticsim") -> None:
+        self.path = Path(path) if path is not None else None
+        self.enabled = self.path is not None or spawn
+        self._stream = None
+        if not self.enabled:
+            return
+        import rerun as rr
+
+        self._rr = rr
+        self._stream = rr.RecordingStream(application_id)
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream.save(str(self.path))
+        if spawn:
+            try:
+                self._stream.spawn(connect=self.path is None)
+            except Exception as exc:  # no viewer binary or no display: keep the file
+                if self.path is None:
+                    raise RuntimeError(f"cannot spawn the Rerun viewer: {exc}") from exc
+
+    def send_signals(self, prefix: str, time_s: np.ndarray, signals: dict[str, np.ndarray],
+                     labels: dict[str, Sequence[str]] | None = None) -> None:
+        """Send each signal as a column of scalars under ``prefix/<name>[/<label>]``."""
+        if not self.enabled:
+            return
+        rr = self._rr
+        time_s = np.asarray(time_s, dtype=np.float64)
+        indexes = [rr.TimeColumn("time", duration=time_s),
+                   rr.TimeColumn("step", sequence=np.arange(len(time_s)))]
+        labels = labels or {}
+        for name, values in signals.items():
+            values = np.asarray(values, dtype=np.float64)
+            if values.ndim == 1:
+                self._stream.send_columns(f"{prefix}/{name}", indexes=indexes,
+                                          columns=rr.Scalars.columns(scalars=values))
+                continue
+            names = labels.get(name) or [str(i) for i in range(values.shape[1])]
+            if len(names) != values.shape[1]:
+                raise ValueError(f"signal {name!r} has {values.shape[1]} columns but {len(names)} labels")
+            for column, label in enumerate(names):
+                self._stream.send_columns(f"{prefix}/{name}/{label}", indexes=indexes,
+                                          columns=rr.Scalars.columns(scalars=values[:, column]))
+
+    def send_buffer(self, prefix: str, buffer: SignalBuffer) -> None:
+        """Send everything a `SignalBuffer` holds."""
+        if not self.enabled or len(buffer) == 0:
+            return
+        time_s, arrays = buffer.as_arrays()
+        scalars = {k: v for k, v in arrays.items() if not k.startswith("pose/")}
+        self.send_signals(prefix, time_s, scalars, buffer.labels)
+        for key, poses in arrays.items():
+            if key.startswith("pose/"):
+                self.send_transforms(f"{prefix}/bodies/{key[5:]}", time_s, poses[:, :3], poses[:, 3:7])
+
+    def send_transforms(self, entity: str, time_s: np.ndarray, position_m: np.ndarray,
+                        quat_wxyz: np.ndarray) -> None:
+        """Send a body's 3-D pose over time (MuJoCo quaternions are w, x, y, z)."""
+        if not self.enabled:
+            return
+        rr = self._rr
+        quat_xyzw = np.asarray(quat_wxyz, dtype=np.float64)[:, [1, 2, 3, 0]]
+        self._stream.send_columns(
+            entity,
+            indexes=[rr.TimeColumn("time", duration=np.asarray(time_s, dtype=np.float64))],
+            columns=rr.Transform3D.columns(translation=np.asarray(position_m, dtype=np.float64),
+                                           quaternion=quat_xyzw),
+        )
+
+    def close(self) -> None:
+        """Flush and close the recording (safe to call twice)."""
+        if self._stream is not None:
+            self._stream.flush()
+            self._stream.disconnect()
+            self._stream = None
+            self.enabled = False

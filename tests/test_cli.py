@@ -1,0 +1,47 @@
+"""The CLI contract: help, version, and one-line errors with exit code 2."""
+
+import subprocess
+import sys
+
+import pytest
+
+import hapticsim
+from hapticsim.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "hapticsim.cli", *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_help_lists_every_subcommand():
+    result = run_cli("--help")
+    assert result.returncode == 0
+    for command in ("bench", "tune", "train", "run", "calibrate"):
+        assert command in result.stdout
+
+
+def test_version_matches_package():
+    result = run_cli("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"hapticsim {hapticsim.__version__}"
+
+
+@pytest.mark.parametrize("args", [
+    ["--bogus"],
+    ["bench", "nosuchsystem"],
+    ["frobnicate"],
+])
+def test_bad_input_is_one_line_and_exit_2(args):
+    result = run_cli(*args)
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("hapticsim")
+    assert "error" in lines[0]
+
+
+def test_main_returns_usage_code_without_command(capsys):
+    assert main([]) == 2
+    assert "COMMAND" in capsys.readouterr().out

@@ -1,0 +1,96 @@
+"""The bench runner: results appended per trial, resume, and no finished trial lost on Ctrl-C."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from hapticsim.bench.runner import TrialResult, make_trials, read_results, run_trials
+
+
+def square_trial(trial, want_signals):
+    if trial.case_dict.get("fail"):
+        raise RuntimeError("boom")
+    value = float(trial.seed) ** 2 + trial.case_dict["x"]
+    t = np.arange(5) * 0.1
+    return TrialResult(metrics={"value": value}, signals={"v": t * value} if want_signals else None,
+                       time_s=t)
+
+
+def grid(seeds=3):
+    return make_trials("toy", ["a", "b"], [{"x": 1}, {"x": 2}], range(seeds))
+
+
+def test_results_file_has_one_record_per_trial(tmp_path):
+    out = tmp_path / "r.jsonl"
+    records = run_trials(grid(), square_trial, out=out, jobs=2, progress=False)
+    on_disk = read_results(out)
+    assert len(records) == len(on_disk) == 12
+    assert {r["key"] for r in on_disk} == {t.key for t in grid()}
+    first = on_disk[0]
+    assert first["schema"] == 1 and first["status"] == "ok"
+    assert set(first) >= {"key", "system", "controller", "case", "seed", "metrics", "wall_s"}
+    by_key = {r["key"]: r for r in on_disk}
+    for trial in grid():
+        assert by_key[trial.key]["metrics"]["value"] == trial.seed ** 2 + trial.case_dict["x"]
+
+
+def test_resume_runs_only_missing_trials(tmp_path):
+    out = tmp_path / "r.jsonl"
+    run_trials(grid(seeds=2), square_trial, out=out, jobs=1, progress=False)
+    with out.open("a") as fh:  # a torn line, as a crash mid-write leaves it
+        fh.write('{"schema": 1, "key": "tor')
+    records = run_trials(grid(seeds=3), square_trial, out=out, jobs=1, resume=True, progress=False)
+    assert len(records) == 12
+    assert len(read_results(out)) == 12  # 8 kept + 4 new; the torn line is ignored
+
+
+def test_existing_file_without_resume_is_refused(tmp_path):
+    out = tmp_path / "r.jsonl"
+    out.write_text("")
+    with pytest.raises(FileExistsError, match="--resume"):
+        run_trials(grid(), square_trial, out=out, progress=False)
+
+
+def test_failing_trial_is_recorded_and_retried_on_resume(tmp_path):
+    out = tmp_path / "r.jsonl"
+    trials = make_trials("toy", ["a"], [{"x": 1, "fail": True}, {"x": 2}], [0])
+    records = run_trials(trials, square_trial, out=out, jobs=1, progress=False)
+    assert sorted(r["status"] for r in records) == ["error", "ok"]
+    assert "boom" in next(r for r in records if r["status"] == "error")["error"]
+    again = run_trials(trials, square_trial, out=out, jobs=1, resume=True, progress=False)
+    assert sum(r["status"] == "error" for r in again) == 1  # only the failing one re-ran
+
+
+SLOW_SCRIPT = textwrap.dedent("""
+    import sys, time
+    from hapticsim.bench.runner import TrialResult, make_trials, run_trials
+    def slow(trial, want):
+        time.sleep(0.15)
+        return TrialResult(metrics={"seed": trial.seed})
+    run_trials(make_trials("toy", ["a"], [{"x": 1}], range(200)), slow, out=sys.argv[1],
+               jobs=2, progress=False)
+""")
+
+
+def test_interrupt_keeps_finished_trials(tmp_path):
+    out = tmp_path / "r.jsonl"
+    script = tmp_path / "slow.py"
+    script.write_text(SLOW_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(read_results(out)) < 6:
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=30)
+    finished = read_results(out)
+    assert 6 <= len(finished) < 200
+    assert all(json.loads(json.dumps(r))["status"] == "ok" for r in finished)
+    raw_lines = out.read_text().splitlines()
+    assert len(raw_lines) == len(finished)  # every line written is a whole record
