@@ -1,0 +1,85 @@
+"""Grasp-force controllers (gain schedulers of Eq. 9 of the AR10 paper) and the hand law.
+
+`make_force_controller(spec, dt_s)` builds a `ForceController` from a short spec:
+"heuristic", "fuzzy", "pid", or "<name>:PATH.json" for the names that load saved
+parameters ("heuristic:PATH.json" holds HeuristicParams, "fuzzy:PATH.json" FuzzyParams).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hapticsim.controllers.base import ForceController
+from hapticsim.controllers.fuzzy import (
+    DEFAULT_RULES,
+    DF_LABELS,
+    EF_LABELS,
+    K_LABELS,
+    FuzzyController,
+    FuzzyParams,
+    RateEstimator,
+    SugenoFis,
+    sugeno_gain,
+)
+from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams, heuristic_gain
+from hapticsim.controllers.pid import PidGains, PidGainScheduler, PidLaw, PidSigmaController
+from hapticsim.controllers.synergy import (
+    FINGER_JOINTS,
+    JOINT_NAMES,
+    SynergyHandLaw,
+    SynergyParams,
+    activation_direction,
+    dead_zone,
+    expand_finger_gains,
+)
+
+__all__ = [
+    "ForceController",
+    "HeuristicParams", "HeuristicController", "heuristic_gain",
+    "FuzzyParams", "FuzzyController", "SugenoFis", "RateEstimator", "sugeno_gain",
+    "EF_LABELS", "DF_LABELS", "K_LABELS", "DEFAULT_RULES",
+    "PidGains", "PidLaw", "PidGainScheduler", "PidSigmaController",
+    "SynergyParams", "SynergyHandLaw", "JOINT_NAMES", "FINGER_JOINTS",
+    "dead_zone", "activation_direction", "expand_finger_gains",
+    "make_force_controller", "FORCE_CONTROLLERS",
+]  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Entry:
+    """How to build one registered controller, with or without a parameter file."""
+
+    build: Callable[[Any, float], ForceController]
+    params_from_dict: Callable[[dict[str, Any]], Any] | None = None
+
+
+#: Registry of `make_force_controller` names.
+FORCE_CONTROLLERS: dict[str, _Entry] = {
+    "heuristic": _Entry(lambda p, dt: HeuristicController(p, dt), HeuristicParams.from_dict),
+    "fuzzy": _Entry(lambda p, dt: FuzzyController(p, dt), FuzzyParams.from_dict),
+    "pid": _Entry(lambda p, dt: PidGainScheduler(dt_s=dt)),
+}
+
+
+def make_force_controller(spec: str, dt_s: float) -> ForceController:
+    """Build a controller from "name" or "name:PATH.json" (see the module docstring)."""
+    name, _, path = spec.partition(":")
+    entry = FORCE_CONTROLLERS.get(name)
+    if entry is None:
+        loadable = [f"{n}:PATH.json" for n, e in FORCE_CONTROLLERS.items() if e.params_from_dict]
+        raise ValueError(
+            f"unknown force controller {spec!r}; valid: {sorted(FORCE_CONTROLLERS)} or {loadable}"
+        )
+    params = None
+    if path:
+        if entry.params_from_dict is None:
+            raise ValueError(f"force controller {name!r} takes no parameter file, got {spec!r}")
+        file = Path(path)
+        if not file.is_file():
+            raise ValueError(f"parameter file {str(file)!r} of spec {spec!r} does not exist")
+        params = entry.params_from_dict(json.loads(file.read_text()))
+    return entry.build(params, dt_s)

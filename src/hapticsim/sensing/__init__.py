@@ -1,0 +1,1 @@
+"""Sensor models and sensing algorithms (force/torque helpers, contact location)."""
