@@ -217,7 +217,7 @@ def test_pid_derivative_acts_on_measurement_not_reference():
 
 def test_pid_gain_scheduler():
     c = PidGainScheduler(dt_s=0.02, k0=0.1, k_max=1.0)
-    assert isinstance(c, ForceController) and c.name == "pid"
+    assert isinstance(c, ForceController) and c.name == "pid_gains"
     np.testing.assert_allclose(c(np.ones(3), np.ones(3)), 0.1)  # zero error -> K0
     c.reset()
     for _ in range(300):
@@ -242,13 +242,25 @@ def test_pid_sigma_controller_closes_below_and_opens_above_the_reference():
     assert c(1.0, np.array([np.nan, 0.0, 0.0])) == 0.0
 
 
+def test_pid_sigma_inverts_the_dead_zone():
+    c = PidSigmaController(PidGains(kp=1.0), dt_s=0.02)
+    sigma = c(1.0, np.array([0.95, 0.5, 0.5]))  # u = 0.05 -> 0.05 + 0.1
+    assert sigma == pytest.approx(0.15)
+    from hapticsim.controllers import dead_zone
+    assert float(dead_zone(sigma, -0.1, 0.1)) == pytest.approx(0.05)
+
+
 # ----- factory ---------------------------------------------------------------------------------
 def test_factory_builds_every_registered_controller_and_rejects_unknown(tmp_path):
     for name in FORCE_CONTROLLERS:
         controller = make_force_controller(name, 0.02)
-        assert isinstance(controller, ForceController) and controller.name == name
-        assert controller(np.ones(3), np.zeros(3)).shape == (3,)
-    with pytest.raises(ValueError, match=r"valid: \['fuzzy', 'heuristic', 'pid'\]"):
+        assert controller.name == name
+        out = np.asarray(controller(np.ones(3), np.zeros(3)))
+        if getattr(controller, "drives_sigma", False):
+            assert out.shape == () and out > 0  # sigma_input: below the reference, close
+        else:
+            assert isinstance(controller, ForceController) and out.shape == (3,)
+    with pytest.raises(ValueError, match=r"valid: \['fuzzy', 'heuristic', 'pid', 'pid_gains'\]"):
         make_force_controller("neural", 0.02)
     path = tmp_path / "h.json"
     path.write_text(json.dumps(HeuristicParams(gamma=5.0).to_dict()))

@@ -66,18 +66,20 @@ def build_parser() -> argparse.ArgumentParser:
         system.add_arguments(sub)
         _add_run_options(sub)
 
-    for name, text in _EXTENSION_COMMANDS.items():
+    from hapticsim.commands import add_calibrate_arguments, add_run_arguments
+
+    add_run_arguments(commands.add_parser("run", help="run one simulated trial and show it"))
+    add_calibrate_arguments(commands.add_parser("calibrate", help="calibrate a user's myocontrol (NMF)"))
+    for name, text in _LATER_COMMANDS.items():
         sub = commands.add_parser(name, help=text)
         sub.add_argument("target", nargs="?", help="what to " + name)
     return parser
 
 
-#: Commands whose targets arrive with later work; each lists what it can do today.
-_EXTENSION_COMMANDS: dict[str, str] = {
+#: Commands whose targets arrive with later work (GLISp tuning, NN and RL training).
+_LATER_COMMANDS: dict[str, str] = {
     "tune": "tune a controller from preferences (GLISp)",
     "train": "train a learned controller or an RL baseline",
-    "run": "run one live or simulated session",
-    "calibrate": "calibrate a user's myocontrol (NMF) or a device",
 }
 
 
@@ -123,6 +125,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.system is None:
                 parser.error("bench needs a SYSTEM")
             return _run_bench(args)
+        if args.command == "run":
+            from hapticsim.commands import run_command
+
+            return run_command(args)
+        if args.command == "calibrate":
+            from hapticsim.commands import calibrate_command
+
+            return calibrate_command(args)
         parser.error(f"'{args.command}' has no targets available in this version")
     except (ValueError, FileNotFoundError, FileExistsError) as exc:
         if os.environ.get("HAPTICSIM_DEBUG"):

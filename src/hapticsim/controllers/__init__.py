@@ -61,7 +61,8 @@ class _Entry:
 FORCE_CONTROLLERS: dict[str, _Entry] = {
     "heuristic": _Entry(lambda p, dt: HeuristicController(p, dt), HeuristicParams.from_dict),
     "fuzzy": _Entry(lambda p, dt: FuzzyController(p, dt), FuzzyParams.from_dict),
-    "pid": _Entry(lambda p, dt: PidGainScheduler(dt_s=dt)),
+    "pid": _Entry(lambda p, dt: PidSigmaController(dt_s=dt)),
+    "pid_gains": _Entry(lambda p, dt: PidGainScheduler(dt_s=dt)),
 }
 
 

@@ -90,13 +90,16 @@ _GROUPS: tuple[tuple[str, tuple[str, ...], str], ...] = (
 
 # Search box of M, one interval per entry: disjoint and at least MIN_SPACING apart, so
 # that every point inside is valid. Errors span about +-1.2 N (references 0.8-1.2 N,
-# forces 0-2 N), rates about +-5 N/s, gains [0, 1] rad/s per unit sigma.
-_LOWER = (-1.20, -0.25, -0.02, 0.04, 0.55, -5.0, -0.1, 0.2, 0.00, 0.22, 0.62)
-_UPPER = (-0.30, -0.04, 0.02, 0.50, 1.20, -0.2, 0.1, 5.0, 0.20, 0.60, 1.00)
+# forces 0-2 N), rates about +-5 N/s, gains [0, 1] rad/s per unit sigma. In contact the
+# AR10 model's grasp stiffness (~56 N/rad) makes a person with ~0.3-0.45 s of loop delay
+# stable only below ~0.1 rad/s per unit sigma, so "very low" and "medium" live there
+# and only "very high" (free air, far from contact) reaches the free-closing speed.
+_LOWER = (-1.20, -0.25, -0.02, 0.04, 0.55, -5.0, -0.1, 0.2, 0.00, 0.095, 0.47)
+_UPPER = (-0.30, -0.04, 0.02, 0.50, 1.20, -0.2, 0.1, 5.0, 0.08, 0.45, 1.00)
 
 _DEFAULT_EF = (-0.5, -0.12, 0.0, 0.2, 0.8)
 _DEFAULT_DF = (-1.5, 0.0, 1.5)
-_DEFAULT_K = (0.08, 0.35, 1.0)
+_DEFAULT_K = (0.03, 0.12, 1.0)
 
 _SIZES = (len(EF_LABELS), len(DF_LABELS), len(K_LABELS))
 _N_M = sum(_SIZES)

@@ -14,10 +14,16 @@ It is used two ways:
       gain rises (the person's closing acts faster), at the reference it settles near
       K0, above it the gain drops towards 0 (squeezing cannot push the force much
       further; opening is slowed as well, the price of a signed error).
-  (b) `PidSigmaController` (name "pid_sigma"): an autonomous grasp with no person; PID
-      on the thumb error (the thumb estimates the internal grasp force, Sec. II-E of
-      the AR10 paper) outputs sigma_input in [-0.5, 0.5] directly, to be fed to the
-      synergy hand law with constant finger gains.
+  (b) `PidSigmaController` (name "pid", the bench's PID baseline): an autonomous grasp
+      with no person; PID on the thumb error (the thumb estimates the internal grasp
+      force, Sec. II-E of the AR10 paper) outputs sigma_input in [-0.5, 0.5] directly,
+      with the Eq. 6 dead zone inverted, and the task schedules the finger gains with
+      Eq. 10. Default gains kp = ki = 1.5 put the loop's crossover near 5 rad/s for the
+      model's ~3 N/s per unit sigma at the contact gain (our choice, not from a paper).
+
+The gain scheduler (a) is registered as "pid_gains": because the gain K only scales the
+person's signed command, a signed-error PID that drives K to 0 above the reference
+also stops the person opening the hand; it is kept for study, not as the baseline.
 """
 
 from __future__ import annotations
@@ -151,7 +157,7 @@ class PidGainScheduler:
         derivative_cutoff_hz: low-pass cutoff of d|f|/dt [Hz] (None: unfiltered).
     """
 
-    name: str = "pid"
+    name: str = "pid_gains"
 
     def __init__(
         self,
@@ -215,7 +221,9 @@ class PidSigmaController:
         derivative_cutoff_hz: low-pass cutoff of d|f|/dt [Hz] (None: unfiltered).
     """
 
-    name: str = "pid_sigma"
+    name: str = "pid"
+    #: Tells the task that this controller replaces the person's sigma_input.
+    drives_sigma: bool = True
 
     def __init__(
         self,
@@ -224,13 +232,17 @@ class PidSigmaController:
         sigma_limit: float = 0.5,
         finger: int = 0,
         derivative_cutoff_hz: float | None = 5.0,
+        dead_zone_compensation: float = 0.1,
     ) -> None:
+        if not (math.isfinite(dead_zone_compensation) and 0.0 <= dead_zone_compensation < sigma_limit):
+            raise ValueError(f"dead_zone_compensation must be in [0, sigma_limit), got {dead_zone_compensation!r}")
         if not (math.isfinite(sigma_limit) and sigma_limit > 0.0):
             raise ValueError(f"sigma_limit must be > 0, got {sigma_limit!r}")
         if finger not in (0, 1, 2):
             raise ValueError(f"finger must be 0 (thumb), 1 (index) or 2 (middle), got {finger!r}")
-        self.gains = PidGains(kp=0.5, ki=0.5, kd=0.0) if gains is None else gains
+        self.gains = PidGains(kp=1.5, ki=1.5, kd=0.0) if gains is None else gains
         self.finger = finger
+        self.dead_zone_compensation = float(dead_zone_compensation)
         self.dt_s = float(dt_s)
         self.law = PidLaw(self.gains, dt_s, -sigma_limit, sigma_limit, (), derivative_cutoff_hz)
 
@@ -251,4 +263,9 @@ class PidSigmaController:
         r = reference if reference.shape == () else reference[self.finger]
         if not math.isfinite(f):
             return 0.0
-        return float(self.law.update(r - f, f))
+        u = float(self.law.update(r - f, f))
+        if u == 0.0 or self.dead_zone_compensation == 0.0:
+            return u
+        # Inverse of the Eq. 6 dead zone, so the hand sees sigma = u beyond it.
+        limit = self.law.upper
+        return float(np.clip(u + math.copysign(self.dead_zone_compensation, u), -limit, limit))

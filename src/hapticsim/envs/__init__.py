@@ -9,7 +9,9 @@ from __future__ import annotations
 import gymnasium
 
 #: env id -> entry point. Only environments that exist are listed.
-ENV_ENTRY_POINTS: dict[str, str] = {}
+ENV_ENTRY_POINTS: dict[str, str] = {
+    "hapticsim/AR10Tripod-v0": "hapticsim.envs.ar10_tripod:Ar10TripodEnv",
+}
 
 
 def register_envs() -> None:

@@ -1,0 +1,216 @@
+"""The AR10 tripod force-regulation task: the closed loop of Fig. 1 of the AR10 paper.
+
+One control period (50 Hz, Sec. V-A): the person sees F_ref and |f_T| and feels the
+vibrotactile cue (Eq. 11), and produces sigma_input through myocontrol (Eq. 2-4); the
+force controller schedules the finger gains K_i (Eq. 9-10, 12-15); the synergy hand
+law integrates the joint references (Eq. 5-8); the plant steps and returns a frame.
+
+Either side may be replaced from outside, which is how the Gymnasium env gives the
+agent the role of the force controller or of the person: pass `gains` or `sigma_input`
+to `step` and the built-in one is bypassed.
+
+Protocol (Sec. V-A, Phase 3): a grasp phase in which the person closes the hand on the
+first target until the thumb force is in the +-beta band (or a timeout), after which
+the object's support is lowered and the grasp settles; then a round of
+`round_duration_s` in which F_ref steps through `targets` in equal parts (a staircase).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hapticsim.controllers import (HeuristicParams, SynergyHandLaw, SynergyParams, heuristic_gain,
+                                   make_force_controller)
+from hapticsim.controllers.fuzzy import RateEstimator
+from hapticsim.errors import ConfigError
+from hapticsim.human import SimulatedPerson, user_preset
+from hapticsim.plant import HandCommand, SensorFrame
+from hapticsim.sim.ar10_plant import AR10_OBJECTS, Ar10MujocoPlant
+
+#: How each finger's force error is referenced (see `finger_references`).
+FINGER_REFERENCE_MODES: tuple[str, ...] = ("thumb", "share", "literal")
+
+#: The tripod closure direction of the model (README of assets/ar10_mjcf), per joint.
+TRIPOD_DIRECTION = np.array([-0.3401, 0.9404, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def finger_references(force_ref_n: float, force_n: np.ndarray, mode: str) -> np.ndarray:
+    """Per-finger force references for the controller's errors e_fi = ref_i - |f_i|.
+
+    - "literal": ref_i = F_ref for every finger (Sec. III-A read literally). In a tripod
+      the index and middle fingers each carry about half the thumb's force, so their
+      errors stay near +F_ref/2 and their gains never leave "very high".
+    - "thumb": every finger is driven by the thumb's error, ref_i - |f_i| = F_ref - |f_T|
+      (the thumb stands for the internal grasp force, Sec. II-E).
+    - "share": ref_i = F_ref for the thumb and F_ref/2 for index and middle, the share
+      each carries when the two balance the thumb in a symmetric tripod.
+    """
+    if mode == "literal":
+        return np.full(3, force_ref_n)
+    if mode == "thumb":
+        return force_n + (force_ref_n - force_n[0])
+    if mode == "share":
+        return force_ref_n * np.array([1.0, 0.5, 0.5])
+    raise ConfigError(f"unknown finger reference mode {mode!r}; valid: {', '.join(FINGER_REFERENCE_MODES)}")
+
+
+@dataclass(frozen=True)
+class Ar10TaskParams:
+    """Protocol settings (defaults follow Sec. V-A of the AR10 paper where it gives them).
+
+    Attributes:
+        targets_n: F_ref levels of the staircase [N] (paper: 0.8, 1.0, 1.2).
+        round_duration_s: one round, split equally among the targets (paper: 30 s).
+        control_dt_s: control period (paper: 50 Hz).
+        band_n: tolerance band beta of Eq. 11 and of the time-in-band metric [N].
+        grasp_timeout_s: longest grasp phase before the round starts anyway.
+        settle_s: time after the support is lowered before the round starts.
+        drop_threshold_m: the object counts as dropped when it sinks this far.
+        finger_reference: see `finger_references`.
+    """
+
+    targets_n: tuple[float, ...] = (0.8, 1.0, 1.2)
+    round_duration_s: float = 30.0
+    control_dt_s: float = 0.02
+    band_n: float = 0.03
+    grasp_timeout_s: float = 8.0
+    settle_s: float = 1.0
+    drop_threshold_m: float = 0.02
+    finger_reference: str = "thumb"
+    sensor_range_n: float = 40.0
+
+    def __post_init__(self) -> None:
+        if not self.targets_n:
+            raise ConfigError("targets_n must name at least one force level")
+        for target in self.targets_n:
+            if not (np.isfinite(target) and 0.0 < target < self.sensor_range_n):
+                raise ConfigError(f"target {target} N is outside the sensor's range (0, {self.sensor_range_n}) N")
+        if self.round_duration_s <= 0 or self.control_dt_s <= 0:
+            raise ConfigError("round_duration_s and control_dt_s must be > 0")
+        if self.finger_reference not in FINGER_REFERENCE_MODES:
+            raise ConfigError(f"unknown finger reference mode {self.finger_reference!r}; "
+                              f"valid: {', '.join(FINGER_REFERENCE_MODES)}")
+
+    @property
+    def round_steps(self) -> int:
+        return int(round(self.round_duration_s / self.control_dt_s))
+
+    def reference_at(self, step: int) -> float:
+        """F_ref at control step `step` of the round (staircase over targets)."""
+        level = min(len(self.targets_n) - 1, step * len(self.targets_n) // self.round_steps)
+        return float(self.targets_n[level])
+
+
+@dataclass
+class StepRecord:
+    """What one control period produced (for observations, metrics and logs)."""
+
+    frame: SensorFrame
+    force_ref_n: float
+    sigma_input: float
+    gains: np.ndarray
+    rate_n_per_s: np.ndarray
+    vibration: float = 0.0
+    cue: int = 0  # +1 "close a bit", -1 "open a bit", 0 none
+    extra: dict = field(default_factory=dict)
+
+
+class Ar10TripodTask:
+    """Plant + hand law + force controller + simulated person, stepped at the control rate."""
+
+    def __init__(self, object_name: str = "sphere", user: str = "typical", controller: str = "fuzzy",
+                 params: Ar10TaskParams | None = None, plant: Ar10MujocoPlant | None = None) -> None:
+        if object_name not in AR10_OBJECTS:
+            raise ConfigError(f"unknown object {object_name!r}; valid: {', '.join(AR10_OBJECTS)}")
+        self.params = params or Ar10TaskParams()
+        self.user_params = user_preset(user)
+        self.user = user
+        self.controller_spec = controller
+        self.controller = make_force_controller(controller, self.params.control_dt_s)
+        self.plant = plant or Ar10MujocoPlant(object_name, control_dt_s=self.params.control_dt_s)
+        self.hand_law = SynergyHandLaw(SynergyParams.tripod(TRIPOD_DIRECTION), self.plant.joint_low,
+                                       self.plant.joint_high, self.params.control_dt_s)
+        #: Finger gains for autonomous (sigma-driving) controllers: Eq. 10 with defaults.
+        self.contact_gain_law = HeuristicParams()
+        self.rates = RateEstimator(self.params.control_dt_s, cutoff_hz=5.0, shape=(3,))
+        self.person: SimulatedPerson | None = None
+
+    # -- episode -----------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> StepRecord:
+        """Reset everything from `seed`, calibrate the person, run the grasp phase."""
+        root = np.random.SeedSequence(seed)
+        person_seed, plant_seed = root.spawn(2)
+        frame = self.plant.reset(seed=int(plant_seed.generate_state(1)[0]))
+        self.person = SimulatedPerson(self.user_params, np.random.default_rng(person_seed),
+                                      control_dt_s=self.params.control_dt_s)
+        self.person.calibrate()
+        self.controller.reset()
+        self.rates.reset()
+        self.hand_law.reset(frame.joint_pos_rad)
+        self.round_step = -1  # negative while in the grasp phase
+        self.last = StepRecord(frame, self.params.targets_n[0], 0.0, np.zeros(3), np.zeros(3))
+        self.grasp_record = self._grasp_phase()
+        self.round_step = 0
+        return self.last
+
+    def _grasp_phase(self) -> dict:
+        """Sec. V-A "Start Grasp": close on the first target, lower the support, settle."""
+        p = self.params
+        target = p.targets_n[0]
+        steps_max = int(round(p.grasp_timeout_s / p.control_dt_s))
+        in_band_for = 0
+        grasp_steps = 0
+        for grasp_steps in range(1, steps_max + 1):
+            record = self.step()
+            in_band = abs(record.frame.force_magnitude_n[0] - target) <= p.band_n
+            in_band_for = in_band_for + 1 if in_band else 0
+            if in_band_for >= int(0.2 / p.control_dt_s):
+                break
+        self.plant.lower_support()
+        for _ in range(int(round(p.settle_s / p.control_dt_s))):
+            self.step()
+        return {"grasp_time_s": grasp_steps * p.control_dt_s,
+                "grasp_reached": float(in_band_for > 0)}
+
+    @property
+    def force_ref_n(self) -> float:
+        if self.round_step < 0:
+            return float(self.params.targets_n[0])
+        return self.params.reference_at(min(self.round_step, self.params.round_steps - 1))
+
+    @property
+    def round_done(self) -> bool:
+        return self.round_step >= self.params.round_steps
+
+    def dropped(self) -> bool:
+        return self.plant.truth().object_drop_m > self.params.drop_threshold_m
+
+    def step(self, sigma_input: float | None = None, gains: np.ndarray | None = None) -> StepRecord:
+        """One control period; `sigma_input` / `gains` override the person / controller."""
+        force_ref = self.force_ref_n
+        frame = self.last.frame
+        force = frame.force_magnitude_n
+        vibration, cue = 0.0, 0
+        autonomous = getattr(self.controller, "drives_sigma", False)
+        if sigma_input is None and autonomous:
+            sigma_input = self.controller(np.full(3, force_ref), force)
+            if gains is None:
+                gains = heuristic_gain(force, self.contact_gain_law)
+        elif sigma_input is None:
+            sigma_input = self.person.step(force_ref, float(force[0]), frame.time_s)
+            signals = self.person.last_signals()
+            vibration, cue = float(signals["nu"]), int(signals["cue"])
+        if gains is None:
+            references = finger_references(force_ref, force, self.params.finger_reference)
+            gains = self.controller(references, force)
+        gains = np.asarray(gains, dtype=np.float64)
+        q_ref = self.hand_law.step(float(sigma_input), gains)
+        self.plant.apply(HandCommand(q_ref))
+        new_frame = self.plant.step()
+        rates = self.rates.update(new_frame.force_magnitude_n)
+        if self.round_step >= 0:
+            self.round_step += 1
+        self.last = StepRecord(new_frame, force_ref, float(sigma_input), gains, rates, vibration, cue)
+        return self.last

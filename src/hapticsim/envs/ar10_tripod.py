@@ -1,0 +1,164 @@
+"""`hapticsim/AR10Tripod-v0`: grasp-force regulation with the AR10 hand in a tripod grasp."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+from hapticsim.errors import ConfigError
+
+ROLES = ("force_controller", "person")
+BACKENDS = ("sim",)
+
+
+class Ar10TripodEnv(gym.Env):
+    """Regulate the thumb force of a tripod grasp at a staircase of targets.
+
+    ## Description
+    The AR10 hand (MuJoCo model `assets/ar10_mjcf`) holds a cube, cylinder or sphere in
+    a tripod. A person drives hand closure through sEMG myocontrol (sigma_input) while a
+    force controller schedules each finger's closure gain (Eq. 5-10 of the AR10 paper).
+    The agent takes one of the two roles (`role`); the other is the built-in simulated
+    person or force controller (`controller`).
+
+    ## Action Space
+    role="force_controller": `Box(-1, 1, (3,), float32)`
+
+    | index | meaning | min | max | maps to | unit |
+    |---|---|---|---|---|---|
+    | 0 | thumb gain K_T | -1 | 1 | (a + 1) / 2 * max_gain | rad/s per unit sigma |
+    | 1 | index gain K_I | -1 | 1 | (a + 1) / 2 * max_gain | rad/s per unit sigma |
+    | 2 | middle gain K_M | -1 | 1 | (a + 1) / 2 * max_gain | rad/s per unit sigma |
+
+    role="person": `Box(-1, 1, (1,), float32)`
+
+    | index | meaning | min | max | maps to | unit |
+    |---|---|---|---|---|---|
+    | 0 | closure command sigma_input | -1 | 1 | 0.5 * a | 1 (>0 closes) |
+
+    ## Observation Space
+    `Box(float32, (8,))`
+
+    | index | meaning | min | max | unit |
+    |---|---|---|---|---|
+    | 0 | force reference F_ref | 0 | 40 | N |
+    | 1 | thumb force magnitude ‖f_T‖ (sensor, Eq. 1) | 0 | 70 | N |
+    | 2 | index force magnitude ‖f_I‖ | 0 | 70 | N |
+    | 3 | middle force magnitude ‖f_M‖ | 0 | 70 | N |
+    | 4 | d‖f_T‖/dt (5 Hz low-passed) | -100 | 100 | N/s |
+    | 5 | d‖f_I‖/dt | -100 | 100 | N/s |
+    | 6 | d‖f_M‖/dt | -100 | 100 | N/s |
+    | 7 | sigma_input of the last period | -0.5 | 0.5 | 1 |
+
+    ## Rewards
+    `reward = tracking + drop` with tracking = -abs(‖f_T‖ - F_ref) [N] each step and
+    drop = -`drop_penalty` on the step the object falls; both terms are in `info`.
+
+    ## Starting State
+    `reset` performs the grasp phase of Sec. V-A with the built-in person and
+    controller (close on the first target, lower the support, settle), so every episode
+    starts from a held object. The person's myocontrol is calibrated (NMF) at reset.
+
+    ## Episode End
+    Terminated when the object drops (sinks more than 2 cm); truncated when the round
+    (`round_duration_s`, default 30 s = 1500 steps) ends.
+
+    ## Arguments
+    object ("sphere" | "cube" | "cylinder"), role, user (a preset of
+    `hapticsim.human.USER_PRESETS`), controller (force controller spec, see
+    `hapticsim.controllers.make_force_controller`), targets (N), round_duration_s,
+    finger_reference ("thumb" | "share" | "literal"), max_gain, drop_penalty,
+    render_mode (None | "rgb_array"), backend ("sim").
+
+    ## Version History
+    v0: first version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, object: str = "sphere", role: str = "force_controller", user: str = "typical",
+                 controller: str = "fuzzy", targets: tuple[float, ...] = (0.8, 1.0, 1.2),
+                 round_duration_s: float = 30.0, finger_reference: str = "thumb",
+                 max_gain: float = 1.0, drop_penalty: float = 10.0, render_mode: str | None = None,
+                 backend: str = "sim", width: int = 320, height: int = 240) -> None:
+        if role not in ROLES:
+            raise ConfigError(f"unknown role {role!r}; valid: {', '.join(ROLES)}")
+        if backend not in BACKENDS:
+            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
+        if not (np.isfinite(max_gain) and max_gain > 0):
+            raise ConfigError(f"max_gain must be > 0, got {max_gain}")
+        params = Ar10TaskParams(targets_n=tuple(float(t) for t in targets),
+                                round_duration_s=float(round_duration_s), finger_reference=finger_reference)
+        self.task = Ar10TripodTask(object, user=user, controller=controller, params=params)
+        self.role = role
+        self.max_gain = float(max_gain)
+        self.drop_penalty = float(drop_penalty)
+        self.render_mode = render_mode
+        self._size = (height, width)
+        self._renderer = None
+        n_act = 3 if role == "force_controller" else 1
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        low = np.array([0, 0, 0, 0, -100, -100, -100, -0.5], dtype=np.float32)
+        high = np.array([40, 70, 70, 70, 100, 100, 100, 0.5], dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+
+    def _observation(self) -> np.ndarray:
+        record = self.task.last
+        obs = np.concatenate([[self.task.force_ref_n], record.frame.force_magnitude_n,
+                              record.rate_n_per_s, [record.sigma_input]])
+        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def _info(self, **extra: Any) -> dict[str, Any]:
+        record = self.task.last
+        truth = self.task.plant.truth()
+        return {"time_s": record.frame.time_s, "force_ref_n": record.force_ref_n,
+                "gains": record.gains.copy(), "sigma_input": record.sigma_input,
+                "true_force_n": np.linalg.norm(truth.contact_force_n, axis=1),
+                "object_drop_m": truth.object_drop_m, **extra}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is None:
+            seed = int(self.np_random.integers(2**31))
+        self.task.reset(seed)
+        return self._observation(), self._info(**self.task.grasp_record)
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action contains NaN or inf: {action}")
+        action = np.clip(action, -1.0, 1.0)
+        if self.role == "force_controller":
+            record = self.task.step(gains=(action + 1.0) * 0.5 * self.max_gain)
+        else:
+            record = self.task.step(sigma_input=0.5 * float(action[0]))
+        tracking = -abs(float(record.frame.force_magnitude_n[0]) - record.force_ref_n)
+        terminated = self.task.dropped()
+        drop = -self.drop_penalty if terminated else 0.0
+        truncated = self.task.round_done and not terminated
+        info = self._info(reward_tracking=tracking, reward_drop=drop)
+        return self._observation(), tracking + drop, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        import mujoco
+
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.task.plant.model, *self._size)
+            self._camera = mujoco.MjvCamera()
+            self._camera.lookat[:] = self.task.plant.truth().object_pos_m
+            self._camera.distance, self._camera.azimuth, self._camera.elevation = 0.35, 135.0, -25.0
+        self._renderer.update_scene(self.task.plant.data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
