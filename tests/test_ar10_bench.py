@@ -47,7 +47,7 @@ def hapticsim(*args, cwd=None):
 
 def test_bench_cli_writes_results_rerun_and_table(tmp_path):
     out, rrd = tmp_path / "r.jsonl", tmp_path / "r.rrd"
-    args = ["bench", "ar10", "--controllers", "heuristic,pid", "--objects", "sphere", "--seeds", "1",
+    args = ["bench", "ar10", "--controllers", "heuristic,pid", "--objects", "sphere", "--users", "typical", "--seeds", "1",
             "--duration", "3", "--jobs", "2", "--out", str(out), "--rerun", str(rrd), "--no-progress"]
     result = hapticsim(*args)
     assert result.returncode == 0, result.stderr
@@ -61,7 +61,9 @@ def test_bench_cli_writes_results_rerun_and_table(tmp_path):
     assert again.returncode == 0 and len(out.read_text().splitlines()) == 2  # nothing re-run
     if shutil.which("rerun"):
         printed = subprocess.run(["rerun", "rrd", "print", "-v", str(rrd)], capture_output=True, text=True)
-        assert "force_n/thumb" in printed.stdout and "sigma_input" in printed.stdout
+        for entity in ("force_n/thumb", "force_ref_n", "sigma_input", "gains/index", "vibration",
+                       "bodies/object"):
+            assert entity in printed.stdout
 
 
 @pytest.mark.parametrize("args, match", [

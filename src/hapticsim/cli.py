@@ -102,6 +102,8 @@ def _run_bench(args: argparse.Namespace) -> int:
     finally:
         recorder.close()
     print(system.summarize(records, args))
+    for figure in getattr(system, "figures", lambda _: [])(args):
+        print(f"figure: {figure}")
     if args.out:
         print(f"results: {args.out}")
     if args.rerun:

@@ -78,11 +78,20 @@ class Recorder:
 
     def send_signals(self, prefix: str, time_s: np.ndarray, signals: dict[str, np.ndarray],
                      labels: dict[str, Sequence[str]] | None = None) -> None:
-        """Send each signal as a column of scalars under ``prefix/<name>[/<label>]``."""
+        """Send each signal as a column of scalars under ``prefix/<name>[/<label>]``.
+
+        A signal named ``pose/<body>`` holds (n, 7) rows of position [m] and quaternion
+        (w, x, y, z) and is sent as a 3-D transform under ``prefix/bodies/<body>``.
+        """
         if not self.enabled:
             return
         rr = self._rr
         time_s = np.asarray(time_s, dtype=np.float64)
+        poses = {k: v for k, v in signals.items() if k.startswith("pose/")}
+        for key, pose in poses.items():
+            pose = np.asarray(pose, dtype=np.float64)
+            self.send_transforms(f"{prefix}/bodies/{key[5:]}", time_s, pose[:, :3], pose[:, 3:7])
+        signals = {k: v for k, v in signals.items() if not k.startswith("pose/")}
         indexes = [rr.TimeColumn("time", duration=time_s),
                    rr.TimeColumn("step", sequence=np.arange(len(time_s)))]
         labels = labels or {}
@@ -104,11 +113,7 @@ class Recorder:
         if not self.enabled or len(buffer) == 0:
             return
         time_s, arrays = buffer.as_arrays()
-        scalars = {k: v for k, v in arrays.items() if not k.startswith("pose/")}
-        self.send_signals(prefix, time_s, scalars, buffer.labels)
-        for key, poses in arrays.items():
-            if key.startswith("pose/"):
-                self.send_transforms(f"{prefix}/bodies/{key[5:]}", time_s, poses[:, :3], poses[:, 3:7])
+        self.send_signals(prefix, time_s, arrays, buffer.labels)
 
     def send_transforms(self, entity: str, time_s: np.ndarray, position_m: np.ndarray,
                         quat_wxyz: np.ndarray) -> None:

@@ -77,6 +77,7 @@ def run_ar10_trial(trial: Trial, want_signals: bool) -> TrialResult:
     n = params.round_steps
     time_s, ref, force, true_force = np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
     sigma, gains, vibration = np.zeros(n), np.zeros((n, 3)), np.zeros(n)
+    object_pose = np.zeros((n, 7)) if want_signals else None
     dropped = False
     steps = 0
     for steps in range(1, n + 1):
@@ -85,6 +86,9 @@ def run_ar10_trial(trial: Trial, want_signals: bool) -> TrialResult:
         time_s[i], ref[i], sigma[i], vibration[i] = record.frame.time_s, record.force_ref_n, record.sigma_input, record.vibration
         force[i], gains[i] = record.frame.force_magnitude_n, record.gains
         true_force[i] = task.plant.true_force_magnitude_n()
+        if want_signals:
+            truth = task.plant.truth()
+            object_pose[i, :3], object_pose[i, 3:] = truth.object_pos_m, truth.object_quat
         if task.dropped():
             dropped = True
             break
@@ -95,7 +99,8 @@ def run_ar10_trial(trial: Trial, want_signals: bool) -> TrialResult:
     signals = None
     if want_signals:
         signals = {"force_ref_n": ref[sl], "force_n": force[sl], "true_force_n": true_force[sl],
-                   "sigma_input": sigma[sl], "gains": gains[sl], "vibration": vibration[sl]}
+                   "sigma_input": sigma[sl], "gains": gains[sl], "vibration": vibration[sl],
+                   "pose/object": object_pose[sl]}
     return TrialResult(metrics, signals, time_s[sl] - time_s[0], SIGNAL_LABELS)
 
 
@@ -112,8 +117,8 @@ class Ar10Bench:
                                  "'fuzzy:PATH.json' loads saved parameters)")
         parser.add_argument("--objects", type=_csv(str), default=list(AR10_OBJECTS),
                             help=f"objects (default: {','.join(AR10_OBJECTS)})")
-        parser.add_argument("--users", type=_csv(str), default=["typical"],
-                            help=f"simulated user presets (default: typical; valid: {','.join(USER_PRESETS)})")
+        parser.add_argument("--users", type=_csv(str), default=list(USER_PRESETS),
+                            help=f"simulated user presets (default: all: {','.join(USER_PRESETS)})")
         parser.add_argument("--targets", type=_csv(float), default=[0.8, 1.0, 1.2],
                             help="force reference levels of the staircase in N (default: 0.8,1.0,1.2)")
         parser.add_argument("--duration", type=float, default=30.0,
@@ -121,6 +126,9 @@ class Ar10Bench:
         parser.add_argument("--finger-reference", type=_csv(str), default=["thumb"],
                             help="how index/middle errors are referenced: thumb, share, literal "
                                  "(several to compare; default: thumb)")
+        parser.add_argument("--figure", default=None, metavar="FILE.png",
+                            help="also plot one trial per controller (first object, user and seed) "
+                                 "like Figs. 11-13 of the paper")
         parser.set_defaults(seeds=3)
 
     def build(self, args: argparse.Namespace):
@@ -149,6 +157,29 @@ class Ar10Bench:
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
         return summarize_ar10(records)
+
+    def figures(self, args: argparse.Namespace) -> list[str]:
+        """With --figure: one representative trial per controller, re-run with signals."""
+        if not args.figure:
+            return []
+        from concurrent.futures import ProcessPoolExecutor
+
+        from hapticsim.bench.figures import plot_tracking
+
+        trials, _ = self.build(args)
+        first = trials[0].case
+        chosen = [t for t in trials if t.case == first and t.seed == 0]
+        with ProcessPoolExecutor(max_workers=min(len(chosen), args.jobs)) as pool:
+            results = list(pool.map(run_ar10_trial, chosen, [True] * len(chosen)))
+        panels = []
+        for trial, result in zip(chosen, results):
+            case = trial.case_dict
+            panels.append({"title": f"{trial.controller} ({case['object']}, {case['user']}, seed 0): "
+                                    f"RMSE {result.metrics['rmse_n']:.3f} N",
+                           "time_s": result.time_s, "force_ref_n": result.signals["force_ref_n"],
+                           "thumb_n": result.signals["force_n"][:, 0],
+                           "sigma_input": result.signals["sigma_input"]})
+        return [str(plot_tracking(panels, args.figure))]
 
 
 def _paper(controller: str) -> str:

@@ -243,6 +243,8 @@ class PidSigmaController:
         self.gains = PidGains(kp=1.5, ki=1.5, kd=0.0) if gains is None else gains
         self.finger = finger
         self.dead_zone_compensation = float(dead_zone_compensation)
+        #: |u| below which the dead zone is not inverted (about 2 counts of sensor noise x kp).
+        self.compensation_threshold = 0.01
         self.dt_s = float(dt_s)
         self.law = PidLaw(self.gains, dt_s, -sigma_limit, sigma_limit, (), derivative_cutoff_hz)
 
@@ -264,8 +266,8 @@ class PidSigmaController:
         if not math.isfinite(f):
             return 0.0
         u = float(self.law.update(r - f, f))
-        if u == 0.0 or self.dead_zone_compensation == 0.0:
-            return u
+        if abs(u) < self.compensation_threshold or self.dead_zone_compensation == 0.0:
+            return u  # inside the dead zone: no chattering across it on sensor noise
         # Inverse of the Eq. 6 dead zone, so the hand sees sigma = u beyond it.
         limit = self.law.upper
         return float(np.clip(u + math.copysign(self.dead_zone_compensation, u), -limit, limit))
