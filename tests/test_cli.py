@@ -45,3 +45,27 @@ def test_bad_input_is_one_line_and_exit_2(args):
 def test_main_returns_usage_code_without_command(capsys):
     assert main([]) == 2
     assert "COMMAND" in capsys.readouterr().out
+
+
+def test_run_ar10_prints_metrics_and_saves_a_figure(tmp_path):
+    figure = tmp_path / "trial.png"
+    result = run_cli("run", "ar10", "--controller", "heuristic", "--duration", "2", "--figure", str(figure))
+    assert result.returncode == 0, result.stderr
+    import json
+
+    metrics = json.loads(result.stdout[: result.stdout.rindex("}") + 1])
+    assert metrics["dropped"] == 0.0 and metrics["rmse_n"] > 0
+    assert figure.stat().st_size > 10_000 and figure.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_calibrate_saves_a_calibration_file(tmp_path):
+    out = tmp_path / "cal.json"
+    result = run_cli("calibrate", "myocontrol", "--user", "novice", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    import json
+
+    data = json.loads(out.read_text())
+    assert data["c_scale"] < 0  # flexion (closing) maps to positive sigma_input
+    from hapticsim.human import MyocontrolCalibration
+
+    MyocontrolCalibration.from_dict(data)
