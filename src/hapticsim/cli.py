@@ -66,21 +66,23 @@ def build_parser() -> argparse.ArgumentParser:
         system.add_arguments(sub)
         _add_run_options(sub)
 
-    from hapticsim.commands import add_calibrate_arguments, add_run_arguments
+    from hapticsim.commands import add_calibrate_arguments, add_run_arguments, add_train_arguments
 
     add_run_arguments(commands.add_parser("run", help="run one simulated trial and show it"))
     add_calibrate_arguments(commands.add_parser("calibrate", help="calibrate a user's myocontrol (NMF)"))
+    train_help = "train a learned controller (nn: the NN force controller of Sec. IV)"
+    add_train_arguments(commands.add_parser("train", help=train_help, description=train_help))
+    from hapticsim.tuning import add_tune_arguments
+
+    add_tune_arguments(commands.add_parser("tune", help="tune a controller from preferences (GLISp)"))
     for name, text in _LATER_COMMANDS.items():
         sub = commands.add_parser(name, help=text)
         sub.add_argument("target", nargs="?", help="what to " + name)
     return parser
 
 
-#: Commands whose targets arrive with later work (GLISp tuning, NN and RL training).
-_LATER_COMMANDS: dict[str, str] = {
-    "tune": "tune a controller from preferences (GLISp)",
-    "train": "train a learned controller or an RL baseline",
-}
+#: Commands whose targets arrive with later work (none left).
+_LATER_COMMANDS: dict[str, str] = {}
 
 
 def _run_bench(args: argparse.Namespace) -> int:
@@ -135,6 +137,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             from hapticsim.commands import calibrate_command
 
             return calibrate_command(args)
+        if args.command == "tune":
+            from hapticsim.tuning import tune_command
+
+            return tune_command(args)
+        if args.command == "train":
+            from hapticsim.commands import train_command
+
+            return train_command(args)
         parser.error(f"'{args.command}' has no targets available in this version")
     except (ValueError, FileNotFoundError, FileExistsError) as exc:
         if os.environ.get("HAPTICSIM_DEBUG"):

@@ -1,8 +1,9 @@
 """Grasp-force controllers (gain schedulers of Eq. 9 of the AR10 paper) and the hand law.
 
 `make_force_controller(spec, dt_s)` builds a `ForceController` from a short spec:
-"heuristic", "fuzzy", "pid", or "<name>:PATH.json" for the names that load saved
-parameters ("heuristic:PATH.json" holds HeuristicParams, "fuzzy:PATH.json" FuzzyParams).
+"heuristic", "fuzzy", "pid", "nn", or "<name>:PATH" for the names that load saved
+parameters ("heuristic:PATH.json" holds HeuristicParams, "fuzzy:PATH.json" FuzzyParams,
+"nn:PATH.npz" a trained network of Sec. IV; plain "nn" loads the packaged default model).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from hapticsim.controllers.fuzzy import (
     sugeno_gain,
 )
 from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams, heuristic_gain
+from hapticsim.controllers.nn import NnForceController, NnModel
 from hapticsim.controllers.pid import PidGains, PidGainScheduler, PidLaw, PidSigmaController
 from hapticsim.controllers.synergy import (
     FINGER_JOINTS,
@@ -43,6 +45,7 @@ __all__ = [
     "FuzzyParams", "FuzzyController", "SugenoFis", "RateEstimator", "sugeno_gain",
     "EF_LABELS", "DF_LABELS", "K_LABELS", "DEFAULT_RULES",
     "PidGains", "PidLaw", "PidGainScheduler", "PidSigmaController",
+    "NnModel", "NnForceController",
     "SynergyParams", "SynergyHandLaw", "JOINT_NAMES", "FINGER_JOINTS",
     "dead_zone", "activation_direction", "expand_finger_gains",
     "make_force_controller", "FORCE_CONTROLLERS",
@@ -51,10 +54,20 @@ __all__ = [
 
 @dataclass(frozen=True)
 class _Entry:
-    """How to build one registered controller, with or without a parameter file."""
+    """How to build one registered controller, with or without a parameter file.
+
+    A parameter file is JSON read by `params_from_dict`, or any format read by
+    `params_from_file` (which then takes precedence); `file_hint` names it in messages.
+    """
 
     build: Callable[[Any, float], ForceController]
     params_from_dict: Callable[[dict[str, Any]], Any] | None = None
+    params_from_file: Callable[[Path], Any] | None = None
+    file_hint: str = "PATH.json"
+
+    @property
+    def loads_files(self) -> bool:
+        return self.params_from_dict is not None or self.params_from_file is not None
 
 
 #: Registry of `make_force_controller` names.
@@ -63,24 +76,28 @@ FORCE_CONTROLLERS: dict[str, _Entry] = {
     "fuzzy": _Entry(lambda p, dt: FuzzyController(p, dt), FuzzyParams.from_dict),
     "pid": _Entry(lambda p, dt: PidSigmaController(dt_s=dt)),
     "pid_gains": _Entry(lambda p, dt: PidGainScheduler(dt_s=dt)),
+    "nn": _Entry(lambda p, dt: NnForceController(p, dt), params_from_file=NnModel.load, file_hint="PATH.npz"),
 }
 
 
 def make_force_controller(spec: str, dt_s: float) -> ForceController:
-    """Build a controller from "name" or "name:PATH.json" (see the module docstring)."""
+    """Build a controller from "name" or "name:PATH" (see the module docstring)."""
     name, _, path = spec.partition(":")
     entry = FORCE_CONTROLLERS.get(name)
     if entry is None:
-        loadable = [f"{n}:PATH.json" for n, e in FORCE_CONTROLLERS.items() if e.params_from_dict]
+        loadable = [f"{n}:{e.file_hint}" for n, e in FORCE_CONTROLLERS.items() if e.loads_files]
         raise ValueError(
             f"unknown force controller {spec!r}; valid: {sorted(FORCE_CONTROLLERS)} or {loadable}"
         )
     params = None
     if path:
-        if entry.params_from_dict is None:
+        if not entry.loads_files:
             raise ValueError(f"force controller {name!r} takes no parameter file, got {spec!r}")
         file = Path(path)
         if not file.is_file():
             raise ValueError(f"parameter file {str(file)!r} of spec {spec!r} does not exist")
-        params = entry.params_from_dict(json.loads(file.read_text()))
+        if entry.params_from_file is not None:
+            params = entry.params_from_file(file)
+        else:
+            params = entry.params_from_dict(json.loads(file.read_text()))
     return entry.build(params, dt_s)

@@ -1,0 +1,368 @@
+"""Training data for the NN force controller of Sec. IV of the AR10 paper.
+
+The data set T = [X, Y] (n_s x 7) is recorded from grasp-regulation runs of the
+simulated AR10 testbed with a teacher controller, by default the fuzzy controller of
+Sec. III-A (default parameters, or GLISp-tuned ones from "fuzzy:PATH.json"):
+
+- X = [F_ref, f_T, f_I, f_M]: the force reference and the three sensor force
+  magnitudes [N] the teacher received at a control step;
+- Y = [K_T, K_I, K_M]: the gains (Eq. 15) the teacher returned at that step.
+
+Each pair is taken at the controller call itself (a recording wrapper around the
+teacher), so X and Y belong to the same step. Every call of a trial is kept: the grasp
+phase (free-air closing and first contact), the settling after the support is lowered,
+and the round of Sec. V-A; `in_round` marks the round's samples. A trial stops early if
+the object drops, as in `hapticsim bench ar10`.
+
+The fuzzy teacher's inputs are the force error and the force *rate* (Eq. 12-15); X
+holds no rate (the paper's choice), so the network must infer it from the current
+forces, in effect learning the gain averaged over the rates seen at each (F_ref, f).
+
+Trials run over objects x target staircases x users x seeds, in a process pool. The
+default seeds start at 1000, away from the seeds 0..N-1 the bench uses, so a bench run
+evaluates the network on episodes it was not trained on.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hapticsim.controllers.nn import NN_INPUTS, NN_OUTPUTS, save_npz_atomic
+
+__all__ = [
+    "DATA_FORMAT",
+    "DEFAULT_USERS",
+    "NnDataConfig",
+    "NnDataTrial",
+    "NnDataset",
+    "config_from_counts",
+    "generate_nn_dataset",
+    "run_data_trial",
+]
+
+#: `format` field of the provenance of a data set file.
+DATA_FORMAT = "hapticsim.nn_dataset"
+DATA_FORMAT_VERSION = 1
+#: User presets of the default data set.
+DEFAULT_USERS: tuple[str, ...] = ("typical", "elderly", "novice")
+
+
+@dataclass(frozen=True)
+class NnDataTrial:
+    """One recording run: an object, a target staircase, a user preset and a seed."""
+
+    object_name: str
+    targets_n: tuple[float, ...]
+    user: str
+    seed: int
+
+
+@dataclass(frozen=True)
+class NnDataConfig:
+    """What to record (the grid of trials and the protocol settings).
+
+    Attributes:
+        controller: teacher spec, "fuzzy" or "fuzzy:PATH.json" (any registered
+            gain-scheduling controller works; the paper uses the GLISp-tuned fuzzy one).
+        objects: AR10 objects (default: cube, cylinder, sphere).
+        users: simulated user presets (default: typical, elderly, novice).
+        target_sets: force staircases [N], each one round (default: 0.8, 1.0, 1.2).
+        seeds: episode seeds (default: 1000, 1001).
+        round_duration_s: length of each round [s] (Sec. V-A: 30 s).
+        control_dt_s: control period [s] (Sec. V-A: 50 Hz).
+        finger_reference: how the task references the index and middle errors
+            (see `hapticsim.envs.ar10_task.finger_references`).
+    """
+
+    controller: str = "fuzzy"
+    objects: tuple[str, ...] = ("cube", "cylinder", "sphere")
+    users: tuple[str, ...] = DEFAULT_USERS
+    target_sets: tuple[tuple[float, ...], ...] = ((0.8, 1.0, 1.2),)
+    seeds: tuple[int, ...] = (1000, 1001)
+    round_duration_s: float = 30.0
+    control_dt_s: float = 0.02
+    finger_reference: str = "thumb"
+
+    def __post_init__(self) -> None:
+        from hapticsim.controllers import make_force_controller
+        from hapticsim.envs.ar10_task import FINGER_REFERENCE_MODES, Ar10TaskParams
+        from hapticsim.human import user_preset
+        from hapticsim.sim.ar10_plant import AR10_OBJECTS
+
+        for name in ("objects", "users", "seeds"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "target_sets", tuple(tuple(float(t) for t in ts) for ts in self.target_sets))
+        for name in ("objects", "users", "target_sets", "seeds"):
+            if not getattr(self, name):
+                raise ValueError(f"NnDataConfig.{name} must not be empty")
+        for obj in self.objects:
+            if obj not in AR10_OBJECTS:
+                raise ValueError(f"unknown object {obj!r}; valid: {', '.join(AR10_OBJECTS)}")
+        for user in self.users:
+            user_preset(user)
+        if self.finger_reference not in FINGER_REFERENCE_MODES:
+            raise ValueError(f"unknown finger reference {self.finger_reference!r}; "
+                             f"valid: {', '.join(FINGER_REFERENCE_MODES)}")
+        if not all(isinstance(s, (int, np.integer)) for s in self.seeds):
+            raise ValueError(f"seeds must be integers, got {self.seeds!r}")
+        object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
+        for targets in self.target_sets:
+            Ar10TaskParams(targets_n=targets, round_duration_s=self.round_duration_s,
+                           control_dt_s=self.control_dt_s)
+        if self.controller.partition(":")[0] == "nn":
+            raise ValueError("the teacher controller cannot be 'nn' itself; use 'fuzzy' or 'fuzzy:PATH.json'")
+        teacher = make_force_controller(self.controller, self.control_dt_s)
+        if getattr(teacher, "drives_sigma", False):
+            raise ValueError(f"teacher {self.controller!r} drives sigma_input instead of scheduling gains; "
+                             "use 'fuzzy' or 'fuzzy:PATH.json'")
+
+    def trials(self) -> list[NnDataTrial]:
+        """The grid, object-major, in a fixed order (the order of the samples in the file)."""
+        return [NnDataTrial(o, t, u, s) for o in self.objects for t in self.target_sets
+                for u in self.users for s in self.seeds]
+
+    def teacher_params(self) -> dict[str, Any] | None:
+        """The teacher's parameters as a dict (None if it has none)."""
+        from hapticsim.controllers import make_force_controller
+
+        params = getattr(make_force_controller(self.controller, self.control_dt_s), "params", None)
+        to_dict = getattr(params, "to_dict", None)
+        return to_dict() if to_dict else None
+
+
+def _readonly(array: np.ndarray, dtype) -> np.ndarray:
+    out = np.array(array, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class NnDataset:
+    """T = [X, Y] of Sec. IV with per-sample bookkeeping and provenance.
+
+    Attributes:
+        x: (n_s, 4) inputs [F_ref, f_T, f_I, f_M] [N].
+        y: (n_s, 3) teacher gains [K_T, K_I, K_M] [rad/s per unit sigma].
+        trial: (n_s,) index into ``provenance["trials"]`` of each sample's run.
+        in_round: (n_s,) True for samples of the round (False: grasp phase and settling).
+        provenance: JSON-compatible dict (teacher spec and parameters, grid, seeds,
+            hapticsim version, date, per-trial summary).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    trial: np.ndarray
+    in_round: np.ndarray
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        x, y = np.asarray(self.x, dtype=np.float64), np.asarray(self.y, dtype=np.float64)
+        n = x.shape[0] if x.ndim == 2 else -1
+        errors = []
+        if x.ndim != 2 or x.shape[1] != len(NN_INPUTS):
+            errors.append(f"x must have shape (n, {len(NN_INPUTS)}) with columns {NN_INPUTS}, got {x.shape}")
+        if y.shape != (n, len(NN_OUTPUTS)):
+            errors.append(f"y must have shape ({n}, {len(NN_OUTPUTS)}) with columns {NN_OUTPUTS}, got {y.shape}")
+        if np.shape(self.trial) != (n,) or np.shape(self.in_round) != (n,):
+            errors.append(f"trial and in_round must have shape ({n},), got {np.shape(self.trial)} "
+                          f"and {np.shape(self.in_round)}")
+        if not errors and not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            errors.append("x and y must be finite")
+        if errors:
+            raise ValueError("invalid NnDataset: " + "; ".join(errors))
+        object.__setattr__(self, "x", _readonly(x, np.float64))
+        object.__setattr__(self, "y", _readonly(y, np.float64))
+        object.__setattr__(self, "trial", _readonly(self.trial, np.int64))
+        object.__setattr__(self, "in_round", _readonly(self.in_round, bool))
+        object.__setattr__(self, "provenance", json.loads(json.dumps(dict(self.provenance))))
+
+    @property
+    def n_samples(self) -> int:
+        """n_s of Sec. IV."""
+        return int(self.x.shape[0])
+
+    def save(self, path: str | Path) -> Path:
+        """Write ``.npz`` (compressed) atomically: x, y, trial, in_round, provenance (JSON)."""
+        return save_npz_atomic(path, {"x": self.x, "y": self.y, "trial": self.trial, "in_round": self.in_round,
+                                      "provenance": np.array(json.dumps(self.provenance, sort_keys=True))},
+                               compress=True)
+
+    @classmethod
+    def load(cls, path: str | Path) -> NnDataset:
+        """Read a data set file; ValueError names the file and what is wrong with it."""
+        path = Path(path)
+        where = f"NN data set file {str(path)!r}"
+        if not path.is_file():
+            raise ValueError(f"{where} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: data[name] for name in data.files}
+        except Exception as exc:
+            raise ValueError(f"{where} is not a readable .npz file: {exc}") from None
+        missing = [k for k in ("x", "y", "trial", "in_round", "provenance") if k not in arrays]
+        if missing:
+            raise ValueError(f"{where} lacks arrays {missing}; a data set holds x, y, trial, in_round, provenance")
+        try:
+            provenance = json.loads(str(arrays["provenance"][()]))
+        except (json.JSONDecodeError, TypeError, ValueError, IndexError) as exc:
+            raise ValueError(f"{where}: provenance is not a JSON string: {exc}") from None
+        if not isinstance(provenance, dict) or provenance.get("format") != DATA_FORMAT:
+            raise ValueError(f"{where}: provenance format is not {DATA_FORMAT!r}")
+        try:
+            return cls(arrays["x"], arrays["y"], arrays["trial"], arrays["in_round"], provenance)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+
+
+class _RecordingController:
+    """Forwards to the teacher and keeps each call's (F_ref, |f|) and gains."""
+
+    def __init__(self, teacher) -> None:
+        self.teacher = teacher
+        self.name = teacher.name
+        self.rows: list[np.ndarray] = []
+
+    def reset(self) -> None:
+        self.teacher.reset()
+
+    def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
+        gains = np.asarray(self.teacher(reference_n, force_n), dtype=np.float64)
+        row = np.empty(len(NN_INPUTS) + len(NN_OUTPUTS))
+        row[0] = np.asarray(reference_n, dtype=np.float64).flat[0]  # the thumb's reference is F_ref
+        row[1:4] = force_n
+        row[4:] = gains
+        self.rows.append(row)
+        return gains
+
+
+def run_data_trial(config: NnDataConfig, trial: NnDataTrial) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Run one trial with the teacher; returns (rows (n, 7) = [X, Y], in_round (n,), summary)."""
+    from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+
+    params = Ar10TaskParams(targets_n=trial.targets_n, round_duration_s=config.round_duration_s,
+                            control_dt_s=config.control_dt_s, finger_reference=config.finger_reference)
+    task = Ar10TripodTask(trial.object_name, user=trial.user, controller=config.controller, params=params)
+    recorder = _RecordingController(task.controller)
+    task.controller = recorder
+    task.reset(trial.seed)
+    before_round = len(recorder.rows)
+    dropped = False
+    while not task.round_done:
+        task.step()
+        if task.dropped():
+            dropped = True
+            break
+    rows = np.array(recorder.rows) if recorder.rows else np.zeros((0, 7))
+    in_round = np.arange(len(rows)) >= before_round
+    keep = np.all(np.isfinite(rows), axis=1)  # a non-finite sensor reading is not a training pair
+    summary = {"object": trial.object_name, "targets_n": list(trial.targets_n), "user": trial.user,
+               "seed": trial.seed, "samples": int(keep.sum()), "round_samples": int((keep & in_round).sum()),
+               "dropped_nonfinite": int((~keep).sum()), "object_dropped": dropped,
+               **{k: float(v) for k, v in task.grasp_record.items()}}
+    return rows[keep], in_round[keep], summary
+
+
+def generate_nn_dataset(config: NnDataConfig | None = None, jobs: int = 1, progress: bool = False) -> NnDataset:
+    """Record the data set of Sec. IV over the grid of `config`, `jobs` trials at a time.
+
+    The result does not depend on `jobs`: samples are concatenated in the order of
+    `config.trials()`. Ctrl-C cancels pending trials and raises KeyboardInterrupt;
+    nothing is written (saving is `NnDataset.save`, which is atomic).
+    """
+    from hapticsim import __version__
+
+    config = config or NnDataConfig()
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
+    trials = config.trials()
+    start = time.perf_counter()
+    results: list[Any] = [None] * len(trials)
+    bar = _bar(len(trials), progress)
+    try:
+        if jobs == 1 or len(trials) == 1:
+            for i, trial in enumerate(trials):
+                results[i] = run_data_trial(config, trial)
+                bar.update(1)
+        else:
+            pool = ProcessPoolExecutor(max_workers=min(jobs, len(trials)))
+            try:
+                pending = {pool.submit(run_data_trial, config, t): i for i, t in enumerate(trials)}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        results[pending.pop(future)] = future.result()
+                        bar.update(1)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            pool.shutdown(wait=True)
+    finally:
+        bar.close()
+    wall_s = time.perf_counter() - start
+    rows = [r[0] for r in results]
+    data = np.concatenate(rows) if rows else np.zeros((0, 7))
+    trial_index = np.concatenate([np.full(len(r), i) for i, r in enumerate(rows)])
+    provenance = {
+        "format": DATA_FORMAT,
+        "format_version": DATA_FORMAT_VERSION,
+        "columns_x": list(NN_INPUTS),
+        "columns_y": list(NN_OUTPUTS),
+        "controller": config.controller,
+        "controller_params": config.teacher_params(),
+        "objects": list(config.objects),
+        "users": list(config.users),
+        "target_sets_n": [list(t) for t in config.target_sets],
+        "seeds": list(config.seeds),
+        "round_duration_s": config.round_duration_s,
+        "control_dt_s": config.control_dt_s,
+        "finger_reference": config.finger_reference,
+        "n_samples": int(len(data)),
+        "trials": [r[2] for r in results],
+        "generation_wall_s": round(wall_s, 3),
+        "jobs": jobs,
+        "hapticsim_version": __version__,
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "note": "X = [F_ref, f_T, f_I, f_M] and Y = the teacher's gains at the same controller call; "
+                "the teacher also used the force rate, which X does not hold (Sec. IV).",
+    }
+    return NnDataset(data[:, :4], data[:, 4:], trial_index, np.concatenate([r[1] for r in results]), provenance)
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _bar(total: int, enabled: bool):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="nn data", unit="trial")
+
+
+def config_from_counts(controller: str = "fuzzy", n_seeds: int = 2, first_seed: int = 1000,
+                       objects: Sequence[str] | None = None, users: Sequence[str] | None = None,
+                       round_duration_s: float = 30.0) -> NnDataConfig:
+    """`NnDataConfig` with seeds first_seed .. first_seed + n_seeds - 1 (what the CLI builds)."""
+    if not (isinstance(n_seeds, int) and n_seeds >= 1):
+        raise ValueError(f"n_seeds must be a positive integer, got {n_seeds!r}")
+    kwargs: dict[str, Any] = {"controller": controller, "seeds": tuple(range(first_seed, first_seed + n_seeds)),
+                              "round_duration_s": round_duration_s}
+    if objects is not None:
+        kwargs["objects"] = tuple(objects)
+    if users is not None:
+        kwargs["users"] = tuple(users)
+    return NnDataConfig(**kwargs)
