@@ -84,7 +84,7 @@ def test_hand_alone_compiles_without_scene_elements():
 @pytest.mark.parametrize("scene", SCENES, ids=lambda p: p.stem)
 def test_scene_names_order_and_ranges(scene):
     model, _ = _load(scene)
-    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.opt.timestep == pytest.approx(0.004)  # 5 steps per 20 ms control period
     assert [model.joint(i).name for i in range(10)] == list(JOINTS)
     assert [model.actuator(i).name for i in range(10)] == [f"{j}_act" for j in JOINTS]
     for i, joint in enumerate(JOINTS):

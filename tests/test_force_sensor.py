@@ -46,3 +46,31 @@ def test_invalid_daq_settings_list_the_valid_ones():
         ForceSensorParams(rate_hz=777.0)
     with pytest.raises(ValueError, match="valid"):
         ForceSensorParams(filter_hz=42.0)
+
+
+def test_sample_clock_does_not_drift_and_noise_matches_one_draw():
+    """60 s of 20 ms calls at 2 ms physics take exactly 60 000 DAQ samples (a clock summed in
+    floats slipped one after about 42 s), and the noise is the generator's stream in order."""
+    params = ForceSensorParams(filter_hz=None, bias_sd_n=0.0, count_n=1e-12, noise_sd_n=0.01)
+    sensor = ForceSensorArray(params, 3, 0.002, np.random.default_rng(5))
+    for _ in range(3000):
+        reading = sensor.sample(np.zeros((10, 3, 3)))
+    stream = np.random.default_rng(5)
+    stream.normal(0.0, 0.0, size=(3, 3))  # the bias draw at reset
+    noise = 0.01 * stream.standard_normal((60_000, 3, 3))
+    np.testing.assert_allclose(reading, noise[-1], atol=1e-11)  # the last sample's noise
+
+
+@pytest.mark.parametrize("physics_dt_s, steps", [(0.001, 20), (0.002, 10), (0.004, 5)])
+def test_whole_multiple_and_general_paths_agree(physics_dt_s, steps):
+    """The broadcast hold (physics dt a whole number of DAQ periods) equals the general
+    sample-time path, here forced by clearing `samples_per_step`."""
+    params = ForceSensorParams(noise_sd_n=0.003)
+    fast = ForceSensorArray(params, 3, physics_dt_s, np.random.default_rng(2))
+    general = ForceSensorArray(params, 3, physics_dt_s, np.random.default_rng(2))
+    assert fast.samples_per_step == round(physics_dt_s * 1000)
+    general.samples_per_step = 0
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        forces = rng.normal(1.0, 0.3, size=(steps, 3, 3))
+        np.testing.assert_array_equal(fast.sample(forces), general.sample(forces))

@@ -7,6 +7,7 @@ simulated person never know which plant they run on (see DESIGN.md, "The one sea
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -17,7 +18,11 @@ TRIPOD_FINGERS: tuple[str, ...] = ("thumb", "index", "middle")
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=np.float64, copy=True)
+    """A read-only float64 copy (a plain float64 ndarray is copied without conversion)."""
+    if type(array) is np.ndarray and array.dtype == np.float64:
+        array = array.copy()
+    else:
+        array = np.array(array, dtype=np.float64, copy=True)
     array.setflags(write=False)
     return array
 
@@ -49,8 +54,17 @@ class SensorFrame:
 
     @property
     def force_magnitude_n(self) -> np.ndarray:
-        """|f_i| of Eq. 1 of the AR10 paper for thumb, index, middle [N]."""
-        return np.sqrt(np.sum(self.fingertip_force_n**2, axis=1))
+        """|f_i| of Eq. 1 of the AR10 paper for thumb, index, middle [N] (read-only).
+
+        Computed on first use and kept: a frame is read several times per control period.
+        """
+        magnitude = self.__dict__.get("_force_magnitude_n")
+        if magnitude is None:
+            f = self.fingertip_force_n
+            magnitude = np.sqrt(np.sum(f * f, axis=1))
+            magnitude.setflags(write=False)
+            object.__setattr__(self, "_force_magnitude_n", magnitude)
+        return magnitude
 
 
 @dataclass(frozen=True)
@@ -60,8 +74,10 @@ class HandCommand:
     joint_ref_rad: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "joint_ref_rad", _readonly(self.joint_ref_rad))
-        if not np.all(np.isfinite(self.joint_ref_rad)):
+        ref = _readonly(self.joint_ref_rad)
+        object.__setattr__(self, "joint_ref_rad", ref)
+        # math.isfinite over the few entries is several times cheaper than np.isfinite.
+        if not all(map(math.isfinite, ref.ravel().tolist())):
             raise ValueError("joint_ref_rad contains NaN or inf")
 
 

@@ -339,6 +339,10 @@ class SugenoFis:
         # z_go of Eq. 15: the peak of the output label each rule points to, shape (5, 3).
         self._z = np.asarray(params.m_k)[params.rule_indices]
         self._z_and_one = np.stack((self._z.ravel(), np.ones(self._z.size)), axis=1)
+        # For `_gain_1d`: both edges of Eq. 12 as the rows of one (2, 8) slope/offset pair.
+        self._edge_slopes = np.stack((self._s_up, self._s_down))
+        self._edge_offsets = np.stack((self._o_up, self._o_down))
+        self._buffers: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def _inputs(
         self, error_n: np.ndarray | float, rate_n_per_s: np.ndarray | float
@@ -385,6 +389,30 @@ class SugenoFis:
         # before normalising), column 1 is sum_go w_go (the Eq. 14 denominator).
         sums = w.reshape(w.shape[:-2] + (self._z_and_one.shape[0],)) @ self._z_and_one
         return sums[..., 0] / sums[..., 1]
+
+    def _gain_1d(self, e: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """`_gain` for finite 1-D e and r of one length (a controller's fingers).
+
+        The same arithmetic as `_gain` (bit for bit) with fewer, preallocated operations:
+        both edges of Eq. 12 for both inputs are evaluated as one (n, 2, 8) block.
+        """
+        n = e.shape[0]
+        buffers = self._buffers.get(n)
+        if buffers is None:
+            buffers = (np.empty((n, 2, self._s_up.size)), np.empty((n, self._s_up.size)),
+                       np.empty((n, self._n_ef, self._s_up.size - self._n_ef)))
+            self._buffers[n] = buffers
+        x, mu, w = buffers
+        n_ef = self._n_ef
+        x[:, :, :n_ef] = e[:, None, None]
+        x[:, :, n_ef:] = r[:, None, None]
+        x *= self._edge_slopes  # Eq. 12: (x - a)/(b - a) and (c - x)/(c - b) ...
+        x += self._edge_offsets
+        np.minimum(x[:, 0], x[:, 1], out=mu)  # ... min of the two edges, floored at 0
+        np.maximum(mu, 0.0, out=mu)
+        np.multiply(mu[:, :n_ef, None], mu[:, None, n_ef:], out=w)  # Eq. 13
+        sums = w.reshape(n, -1) @ self._z_and_one  # Eq. 15 numerator, Eq. 14 denominator
+        return sums[:, 0] / sums[:, 1]
 
     def __call__(self, error_n: np.ndarray | float, rate_n_per_s: np.ndarray | float) -> np.ndarray:
         """K of Eq. 15: the normalised (Eq. 14) product firings (Eq. 13) weighting z_go.
@@ -502,8 +530,12 @@ class FuzzyController:
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma] from references and |f| [N], (3,)."""
-        reference = np.asarray(reference_n, dtype=np.float64)
-        force = np.asarray(force_n, dtype=np.float64)
+        reference = reference_n
+        if not (type(reference) is np.ndarray and reference.dtype == np.float64):
+            reference = np.asarray(reference_n, dtype=np.float64)
+        force = force_n
+        if not (type(force) is np.ndarray and force.dtype == np.float64):
+            force = np.asarray(force_n, dtype=np.float64)
         if force.shape != (3,) or reference.shape not in ((3,), ()):
             raise ValueError(
                 f"reference_n and force_n must have shape (3,) (thumb, index, middle), "
@@ -513,7 +545,7 @@ class FuzzyController:
             raise ValueError(f"reference_n must be finite, got {reference.tolist()}")
         if all(map(math.isfinite, force.tolist())):
             rate = self.rate_estimator._update(force)
-            return self.fis._gain(reference - force, rate)
+            return self.fis._gain_1d(reference - force, rate)
         finite = np.isfinite(force)
         previous = self.rate_estimator.previous
         held = np.where(finite, force, previous if previous is not None else 0.0)

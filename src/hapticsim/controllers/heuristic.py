@@ -20,6 +20,9 @@ import numpy as np
 
 __all__ = ["HeuristicParams", "HeuristicController", "heuristic_gain"]
 
+#: Up to this many forces, `heuristic_gain` evaluates Eq. 10 in plain floats (faster).
+_SMALL_N = 8
+
 
 @dataclass(frozen=True)
 class HeuristicParams:
@@ -87,10 +90,28 @@ def heuristic_gain(force_n: np.ndarray | float, params: HeuristicParams) -> np.n
     third branch ("0 otherwise") is reached only by readings that satisfy neither
     comparison, i.e. NaN: a faulty sensor freezes its finger (gain 0).
     """
-    f = np.abs(np.asarray(force_n, dtype=np.float64))
-    ramp = params.k_bar * ((1.0 - params.gamma) / params.gamma * f / params.f_bar_n + 1.0)
-    below = f < params.f_bar_n
-    above = f >= params.f_bar_n
+    f = force_n
+    if not (type(f) is np.ndarray and f.dtype == np.float64):
+        f = np.asarray(force_n, dtype=np.float64)
+    k_bar, f_bar = params.k_bar, params.f_bar_n
+    slope = (1.0 - params.gamma) / params.gamma
+    if f.ndim == 1 and f.shape[0] <= _SMALL_N:
+        # A few fingers: the same float arithmetic per element, without array temporaries.
+        contact = params.contact_gain
+        gains = []
+        for value in f.tolist():
+            value = abs(value)
+            if value < f_bar:
+                gains.append(k_bar * (slope * value / f_bar + 1.0))
+            elif value >= f_bar:
+                gains.append(contact)
+            else:  # NaN
+                gains.append(0.0)
+        return np.array(gains)
+    f = np.abs(f)
+    ramp = k_bar * (slope * f / f_bar + 1.0)
+    below = f < f_bar
+    above = f >= f_bar
     return np.where(below, ramp, np.where(above, params.contact_gain, 0.0))
 
 
@@ -116,7 +137,9 @@ class HeuristicController:
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma] from forces |f| [N], shape (3,)."""
-        force = np.asarray(force_n, dtype=np.float64)
+        force = force_n
+        if not (type(force) is np.ndarray and force.dtype == np.float64):
+            force = np.asarray(force_n, dtype=np.float64)
         if force.shape != (3,):
             raise ValueError(
                 f"force_n must have shape (3,) (thumb, index, middle), got {force.shape}"

@@ -21,6 +21,11 @@ from typing import Any
 
 import numpy as np
 
+try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - other numpy layouts
+    _clip = np.clip
+
 __all__ = [
     "JOINT_NAMES",
     "FINGER_JOINTS",
@@ -260,25 +265,57 @@ class SynergyHandLaw:
             raise RuntimeError("SynergyHandLaw has no state yet; call reset(q0) first")
         return self._q.copy()
 
-    def velocity(self, sigma_input: float, finger_gains: np.ndarray) -> np.ndarray:
-        """dQ_ref/dt of Eq. 5 [rad/s], shape (10,), without integrating."""
-        gains = np.asarray(finger_gains, dtype=np.float64)
+    def _checked_gains(self, sigma_input: float, finger_gains: np.ndarray) -> np.ndarray:
+        """finger_gains as a float64 (3,) array, or the documented ValueError."""
+        gains = finger_gains
+        if not (type(gains) is np.ndarray and gains.dtype == np.float64):
+            gains = np.asarray(finger_gains, dtype=np.float64)
         if gains.shape != (3,):
             raise ValueError(
                 f"finger_gains must have shape (3,) (K_T, K_I, K_M), got {gains.shape}"
             )
-        if not np.all(np.isfinite(gains)) or np.any(gains < 0.0):
+        k_t, k_i, k_m = gains.tolist()
+        # One chained comparison per gain: False for NaN, inf and negatives.
+        if not (0.0 <= k_t < math.inf and 0.0 <= k_i < math.inf and 0.0 <= k_m < math.inf):
             raise ValueError(f"finger_gains must be finite and >= 0, got {gains.tolist()}")
         if not math.isfinite(sigma_input):
             raise ValueError(f"sigma_input must be finite, got {sigma_input!r}")
+        return gains
+
+    def _sigma(self, sigma_input: float) -> float:
+        """Eq. 6 on a float: the same arithmetic as `dead_zone`."""
         p = self.params
-        sigma = float(dead_zone(sigma_input, p.sigma_1, p.sigma_2))
-        return expand_finger_gains(gains, p.ring_pinky_gain) * self._direction * sigma
+        if sigma_input <= p.sigma_1:
+            return sigma_input - p.sigma_1
+        if sigma_input >= p.sigma_2:
+            return sigma_input - p.sigma_2
+        return 0.0
+
+    def _velocity(self, sigma_input: float, gains: np.ndarray) -> np.ndarray:
+        """Eq. 5 for checked inputs, into a new array: K_gain (Eq. 9) * S_P alpha_v * sigma."""
+        p = self.params
+        sigma = self._sigma(sigma_input)
+        k = np.empty(N_JOINTS)  # expand_finger_gains without its allocations
+        k[0:6:2] = gains
+        k[1:6:2] = gains
+        k[6:] = p.ring_pinky_gain
+        k *= self._direction
+        k *= sigma
+        return k
+
+    def velocity(self, sigma_input: float, finger_gains: np.ndarray) -> np.ndarray:
+        """dQ_ref/dt of Eq. 5 [rad/s], shape (10,), without integrating."""
+        gains = self._checked_gains(sigma_input, finger_gains)
+        return self._velocity(float(sigma_input), gains)
 
     def step(self, sigma_input: float, finger_gains: np.ndarray) -> np.ndarray:
         """Advance one period (Eq. 8) and return Q_ref [rad], shape (10,) (a copy)."""
         if self._q is None:
             raise RuntimeError("SynergyHandLaw.step() before reset(q0); call reset(q0) first")
-        q = self._q + self.velocity(sigma_input, finger_gains) * self.dt_s
-        self._q = np.clip(q, self.joint_lower, self.joint_upper)
-        return self._q.copy()
+        gains = self._checked_gains(sigma_input, finger_gains)
+        q = self._velocity(float(sigma_input), gains)
+        q *= self.dt_s
+        q += self._q  # Q_ref + dQ_ref/dt dt_s
+        _clip(q, self.joint_lower, self.joint_upper, out=q)  # np.clip, in place
+        self._q = q
+        return q.copy()

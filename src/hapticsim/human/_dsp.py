@@ -55,6 +55,7 @@ class StreamingSosFilter:
         self._zi_unit = signal.sosfilt_zi(self.sos)  # (n_sections, 2)
         self._a, self._b, self._c, self._d = self._state_space()
         self._blocks: dict[int, np.ndarray] = {}
+        self._stack_buffers: dict[int, np.ndarray] = {}
         self._state: np.ndarray | None = None  # (2 n_sections, n_channels)
         self.reset()
 
@@ -143,12 +144,25 @@ class StreamingSosFilter:
             self._state = self.initial_state(first_sample).reshape(-1, self.n_channels)
         return self._state
 
+    def _stacked(self, n: int) -> np.ndarray:
+        """A reusable (2 n_sections + n, n_channels) buffer for [state; block]."""
+        buffer = self._stack_buffers.get(n)
+        if buffer is None:
+            buffer = np.empty((2 * self._n_sections + n, self.n_channels))
+            self._stack_buffers[n] = buffer
+        return buffer
+
     def run(self, block: np.ndarray) -> np.ndarray:
         """`process` without input checks: ``block`` must be a finite (n >= 1, n_channels)."""
         n = block.shape[0]
         self.ensure_state(block[0])
         if n <= self.max_block_n:
-            out = self._block_matrix(n).dot(np.concatenate((self._state, block), axis=0))
+            # [state; block] assembled in place (the same values np.concatenate gives).
+            stacked = self._stacked(n)
+            n_state = 2 * self._n_sections
+            stacked[:n_state] = self._state
+            stacked[n_state:] = block
+            out = self._block_matrix(n).dot(stacked)
             self._state = out[n:]
             return out[:n]
         zi = self._state.reshape(self._n_sections, 2, self.n_channels)
@@ -190,6 +204,7 @@ class ParallelSosFilters:
         self._sizes = [2 * f.sos.shape[0] for f in self._members]
         self._offsets = np.concatenate(([0], np.cumsum(self._sizes))).astype(int).tolist()
         self._blocks: dict[int, np.ndarray] = {}
+        self._stack_buffers: dict[int, np.ndarray] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -240,7 +255,19 @@ class ParallelSosFilters:
             raise ValueError(f"expected {m} blocks, got {len(blocks)}")
         n = blocks[0].shape[0]
         if n <= self.max_block_n:
-            out = self._block_matrix(n).dot(np.concatenate((self._state, *blocks), axis=0))
+            # [state; block 0; block 1; ...] assembled in a reusable buffer (the values
+            # np.concatenate gives, without its allocation and dispatch).
+            total_s = self._offsets[-1]
+            stacked = self._stack_buffers.get(n)
+            if stacked is None:
+                stacked = np.empty((total_s + m * n, self.n_channels))
+                self._stack_buffers[n] = stacked
+            stacked[:total_s] = self._state
+            row = total_s
+            for block in blocks:
+                stacked[row : row + n] = block
+                row += n
+            out = self._block_matrix(n).dot(stacked)
             g = len(self.groups)
             self._state = out[g * n :]
             return out[: g * n]
@@ -353,6 +380,38 @@ class RunningRms:
         rms = np.sqrt(np.maximum(sums, 0.0, out=sums) * (1.0 / w), out=sums)
         self._last = rms[-1].copy()
         return rms
+
+
+class NormalStream:
+    """Standard normal numbers from a generator, drawn ahead in blocks.
+
+    ``take(n, k)`` returns the next n x k values in C order: the numbers a
+    ``rng.standard_normal((n, k))`` call would return at that point, because a
+    ``Generator`` gives the same sequence however the draws are split. Nothing else may
+    draw from ``rng`` while the stream is in use (``rng`` is ahead of what was taken).
+    One large draw per block replaces a small draw per call (the per-period fast path).
+    The returned array is a view of the block: read it, do not write to it.
+    """
+
+    def __init__(self, rng: np.random.Generator, block_n: int = 4096) -> None:
+        self.block_n = int(block_n)
+        self.reset(rng)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Draw from ``rng`` from now on (its next number is the stream's next)."""
+        self.rng = rng
+        self._values = np.empty(0)
+        self._at = 0
+
+    def take(self, n: int, k: int) -> np.ndarray:
+        size = n * k
+        at = self._at
+        if at + size > self._values.size:
+            fresh = self.rng.standard_normal(max(self.block_n, size))
+            self._values = np.concatenate((self._values[at:], fresh)) if at < self._values.size else fresh
+            at = 0
+        self._at = at + size
+        return self._values[at : at + size].reshape(n, k)
 
 
 def ar1_sos(alpha: float, gain: float) -> np.ndarray:

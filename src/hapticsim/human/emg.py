@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from hapticsim.human._dsp import ParallelSosFilters, ar1_sos
+from hapticsim.human._dsp import NormalStream, ParallelSosFilters, ar1_sos
 
 N_CHANNELS = 2
 
@@ -111,9 +111,10 @@ class SyntheticEmg:
     """Streaming generator of two-channel sEMG [V] from two activations in [0, 1].
 
     ``generate`` may be called with blocks of any length; because all random numbers are
-    drawn as one (n, 6) array per call in row order and every filter keeps its state,
-    generating 1000 samples at once or in fifty blocks of 20 gives the same signal (to
-    rounding; the same block sizes give the same bits).
+    taken as one (n, 6) array per call in row order (from a `NormalStream`, which draws
+    them ahead in blocks) and every filter keeps its state, generating 1000 samples at
+    once or in fifty blocks of 20 gives the same signal (to rounding; the same block
+    sizes give the same bits).
     """
 
     def __init__(self, params: EmgParams, rng: np.random.Generator) -> None:
@@ -156,6 +157,7 @@ class SyntheticEmg:
         p = self.params
         self._rng = rng
         self._filters.reset()
+        self._normals = None  # drawn ahead once the offsets etc. below are drawn
         self._k = 0
         self._offset_v = rng.normal(0.0, p.offset_sd_v, size=N_CHANNELS)
         self._pli_phase = rng.uniform(0.0, 2.0 * np.pi, size=N_CHANNELS)
@@ -163,6 +165,8 @@ class SyntheticEmg:
         drift0 = rng.normal(0.0, p.drift_sd_v, size=N_CHANNELS)
         # Start the Ornstein-Uhlenbeck drift in its stationary distribution.
         self._filters.set_zi(1, np.stack((self._drift_alpha * drift0, np.zeros(N_CHANNELS)))[None])
+        # The block noise (6 normals per sample) from here on, drawn ahead in blocks.
+        self._normals = NormalStream(rng)
 
     def generate(self, act_flexor: np.ndarray, act_extensor: np.ndarray) -> np.ndarray:
         """Return the next ``n`` samples, shape (n, 2) [V], for activations of shape (n,)."""
@@ -205,7 +209,7 @@ class SyntheticEmg:
         """
         n = activations.shape[0]
         p = self.params
-        z = self._rng.standard_normal((n, 6))
+        z = self._normals.take(n, 6)
         noise = self._filters.run(z[:, 0:2], z[:, 4:6], z[:, 2:4])
         out = (noise[:n] * activations).dot(self._mixing)
         out += noise[n:]

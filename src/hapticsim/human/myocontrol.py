@@ -187,12 +187,20 @@ def nmf(
     x_norm2 = float(np.sum(x * x))
     x_norm = np.sqrt(x_norm2)
     previous = np.inf
+    # The long (n,) rows are updated in preallocated buffers: the same operations, in the
+    # same order, as h[j] = max(tiny, h[j] + (wtx[j] - wtw[j] @ h) / wtw[j, j]), without
+    # allocating a fresh row for every intermediate (n is 18000 for a calibration).
+    row = np.empty(n)
     for _ in range(max_iter):
         wtx = w.T @ x
         wtw = w.T @ w
         for j in range(k):
             if wtw[j, j] > 0:
-                h[j] = np.maximum(tiny, h[j] + (wtx[j] - wtw[j] @ h) / wtw[j, j])
+                np.matmul(wtw[j], h, out=row)
+                np.subtract(wtx[j], row, out=row)
+                row /= wtw[j, j]
+                np.add(h[j], row, out=row)
+                np.maximum(tiny, row, out=h[j])
         xht = x @ h.T
         hht = h @ h.T
         for j in range(k):

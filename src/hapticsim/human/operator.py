@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy import signal
 
-from hapticsim.human._dsp import ParallelSosFilters, ar1_sos
+from hapticsim.human._dsp import NormalStream, ParallelSosFilters, ar1_sos
 from hapticsim.human.myocontrol import CalibrationPhase
 from hapticsim.human.vibrotactile import Cue
 
@@ -299,6 +299,7 @@ class NeuromotorChain:
             for rise_e in (False, True)
         }
         self._decay_lists = {key: table.tolist() for key, table in self._decay_tables.items()}
+        self._pair = np.empty(2)  # scratch for `_run`
         self.reset(rng)
 
     def _decay(self, rising: bool, n: int) -> np.ndarray:
@@ -316,6 +317,7 @@ class NeuromotorChain:
         z0 = p.force_cv * rng.standard_normal(2)
         self._fluctuation.reset()
         self._fluctuation.set_zi(0, np.stack((self._noise_alpha * z0, np.zeros(2)))[None])
+        self._normals = NormalStream(rng)  # the per-sample noise from here on
         rest = (p.co_contraction, p.co_contraction)
         self._k = 0
         self._pending: deque[tuple[int, tuple[float, float]]] = deque()
@@ -377,8 +379,12 @@ class NeuromotorChain:
             u0, u1 = current
             key = (u0 > a0, u1 > a1)
             d0, d1 = a0 - u0, a1 - u1
-            out = self._decay_tables[key][:n] * (d0, d1)
-            out += current
+            # table * (d0, d1) + (u0, u1), with the pairs in reused arrays.
+            pair = self._pair
+            pair[0], pair[1] = d0, d1
+            out = self._decay_tables[key][:n] * pair
+            pair[0], pair[1] = u0, u1
+            out += pair
             t0, t1 = self._decay_lists[key][n - 1]
             a0, a1 = u0 + d0 * t0, u1 + d1 * t1
         else:
@@ -395,10 +401,10 @@ class NeuromotorChain:
                 a0, a1 = float(out[end - 1, 0]), float(out[end - 1, 1])
         self._act = (a0, a1)
         if self._with_tremor:
-            z = self._rng.standard_normal((n, 4))
+            z = self._normals.take(n, 4)
             gain = self._fluctuation.run(z[:, 0:2], z[:, 2:4])
         else:
-            gain = self._fluctuation.run(self._rng.standard_normal((n, 2)))
+            gain = self._fluctuation.run(self._normals.take(n, 2))
         gain += 1.0
         gain *= out
         np.minimum(np.maximum(gain, 0.0, out=gain), 1.0, out=gain)

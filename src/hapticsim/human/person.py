@@ -238,18 +238,20 @@ class SimulatedPerson:
         0/1), vibration_amplitude (ERM, 0..1), cue (`Cue` value: +1 close a bit,
         -1 open a bit, 0 none; `last_cue` gives the enum).
         """
-        u = (self._calibration.neural_drives(self._rms)
-             if self._calibration is not None else np.zeros(2))
+        u_e, u_f = (self._calibration.neural_drives(self._rms).tolist()
+                    if self._calibration is not None else (0.0, 0.0))
+        act_flexor, act_extensor = self._activations[-1].tolist()
+        rms_flexor, rms_extensor = self._rms.tolist()
         return {
             "command": self._command,
             "perceived_error_n": self.operator.perceived_error_n,
             "alerted": float(self.operator.alerted),
-            "activation_flexor": float(self._activations[-1, 0]),
-            "activation_extensor": float(self._activations[-1, 1]),
-            "rms_flexor_v": float(self._rms[0]),
-            "rms_extensor_v": float(self._rms[1]),
-            "u_e": float(u[0]),
-            "u_f": float(u[1]),
+            "activation_flexor": act_flexor,
+            "activation_extensor": act_extensor,
+            "rms_flexor_v": rms_flexor,
+            "rms_extensor_v": rms_extensor,
+            "u_e": u_e,
+            "u_f": u_f,
             "sigma_input": self._sigma,
             "nu": self._nu,
             "vibration_on": float(self._time_s is not None

@@ -17,6 +17,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - other numpy layouts
+    _clip = np.clip
+
 #: Low-pass cut-offs the OptoForce DAQ offers [Hz]; None is "no filter".
 DAQ_FILTER_HZ = (None, 500.0, 150.0, 50.0, 15.0, 5.0, 1.5)
 #: Sampling rates the OptoForce DAQ offers [Hz].
@@ -65,7 +70,18 @@ class ForceSensorParams:
 
 
 class ForceSensorArray:
-    """Several identical 3-axis sensors sampled together (one row per fingertip)."""
+    """Several identical 3-axis sensors sampled together (one row per fingertip).
+
+    When the physics timestep is a whole number r of DAQ sample periods (2 ms physics at
+    1 kHz: r = 2; 4 ms: r = 4), every physics step holds exactly r samples, the first at
+    the step's start, so `sample` holds each force for r samples by broadcasting;
+    otherwise it places the sample times on the clock. The clock counts physics steps
+    (no drift); both ways give the same samples. The white noise is drawn from ``rng``
+    in blocks of several calls (the same numbers, in the same order, as drawing per call).
+    """
+
+    #: Noise values drawn at a time (about 45 control periods of 20 samples x 9 axes).
+    _NOISE_BLOCK = 8192
 
     def __init__(self, params: ForceSensorParams, n_sensors: int, physics_dt_s: float,
                  rng: np.random.Generator) -> None:
@@ -78,28 +94,55 @@ class ForceSensorArray:
             self._alpha = 1.0
         else:  # exact discretization of a first-order low-pass at the DAQ rate
             self._alpha = 1.0 - np.exp(-2.0 * np.pi * params.filter_hz * self.sample_dt_s)
+        ratio = physics_dt_s * params.rate_hz
+        #: DAQ samples per physics step when that is a whole number (the fast path), else 0.
+        self.samples_per_step = int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 and ratio >= 0.5 else 0
+        self._shape = (n_sensors, 3)
+        self._n_axes = 3 * n_sensors
+        self._count_n = params.count_n
+        self._range_n = params.range_n
+        self._noise_sd_n = params.noise_sd_n
         self.reset(rng)
 
     def reset(self, rng: np.random.Generator) -> None:
         """New bias draw, filter state cleared, sample clock at zero."""
         self.rng = rng
         self.bias_n = rng.normal(0.0, self.params.bias_sd_n, size=(self.n_sensors, 3))
-        self._state = None
+        self._state = None  # filter state, flat (n_sensors * 3,)
         self._weights: dict[int, np.ndarray] = {}
         self._decay_n: dict[int, float] = {}
         self._clock_s = 0.0
+        self._steps = 0  # physics steps fed since reset (the clock)
+        self._noise = np.empty(0)  # drawn, scaled noise not used yet
+        self._noise_at = 0
         self.last_n = np.zeros((self.n_sensors, 3))
 
-    def _state_after(self, samples: np.ndarray) -> np.ndarray:
-        """First-order low-pass run over `samples` in closed form (weights cached per length)."""
-        n = samples.shape[0]
+    def _filter_weights(self, n: int) -> tuple[np.ndarray, float]:
+        """alpha (1 - alpha)^(n-1-j) for j < n and (1 - alpha)^n, cached per block length."""
         weights = self._weights.get(n)
         if weights is None:
             decay = 1.0 - self._alpha
             weights = self._alpha * decay ** np.arange(n - 1, -1, -1)
             self._weights[n] = weights
             self._decay_n[n] = decay**n
-        return self._decay_n[n] * self._state + np.tensordot(weights, samples, axes=1)
+        return weights, self._decay_n[n]
+
+    def _state_after(self, samples: np.ndarray) -> np.ndarray:
+        """First-order low-pass over `samples` (n, n_axes) in closed form, flat state out."""
+        weights, decay_n = self._filter_weights(samples.shape[0])
+        # One vector-matrix product over the n samples of all sensor axes.
+        return decay_n * self._state + np.dot(weights, samples)
+
+    def _next_noise(self, size: int) -> np.ndarray:
+        """The next `size` values of white noise, sd * N(0, 1), drawn in blocks."""
+        at = self._noise_at
+        if at + size > self._noise.size:
+            fresh = self.rng.standard_normal(max(self._NOISE_BLOCK, size))
+            fresh *= self._noise_sd_n  # normal(0, sd) is sd * standard normal
+            self._noise = np.concatenate((self._noise[at:], fresh))
+            at = 0
+        self._noise_at = at + size
+        return self._noise[at:at + size]
 
     def sample(self, physics_forces_n: np.ndarray) -> np.ndarray:
         """Feed the true forces of consecutive physics steps, shape (k, n_sensors, 3).
@@ -108,19 +151,41 @@ class ForceSensorArray:
         of 1/rate_hz; each takes the physics force of the step it lands in.
         """
         k = physics_forces_n.shape[0]
-        start, stop = self._clock_s, self._clock_s + k * self.physics_dt_s
+        r = self.samples_per_step
+        # The clock counts physics steps, so it does not drift (a clock summed in floats
+        # slipped one sample after about 42 s of 2 ms steps).
+        steps = self._steps
+        self._steps = steps + k
+        self._clock_s = self._steps * self.physics_dt_s
+        if k == 0:
+            return self.last_n
+        n_axes = self._n_axes
+        if r:
+            # Step j of this call spans samples r j .. r j + r - 1, so each force is held
+            # for r samples: noise of the k r samples as (k, r, axes), plus the force.
+            noisy = self._next_noise(k * r * n_axes).reshape(k, r, n_axes)
+            noisy = noisy + (physics_forces_n + self.bias_n).reshape(k, 1, n_axes)
+            return self._filter_and_quantize(noisy.reshape(k * r, n_axes))
+        start, stop = steps * self.physics_dt_s, self._clock_s
         first = np.ceil(start / self.sample_dt_s - 1e-9)
         times = np.arange(first, stop / self.sample_dt_s - 1e-9) * self.sample_dt_s
-        self._clock_s = stop
         if times.size == 0:
             return self.last_n
         step_index = np.minimum(np.floor((times - start) / self.physics_dt_s + 1e-6).astype(int), k - 1)
-        held = physics_forces_n[step_index]
-        noisy = held + self.bias_n + self.rng.normal(0.0, self.params.noise_sd_n, size=held.shape)
+        held = (physics_forces_n[step_index] + self.bias_n).reshape(-1, n_axes)
+        noisy = self._next_noise(held.size).reshape(held.shape) + held
+        return self._filter_and_quantize(noisy)
+
+    def _filter_and_quantize(self, noisy: np.ndarray) -> np.ndarray:
+        """DAQ low-pass over the noisy samples (n, n_axes), then counts and range."""
         if self._state is None:
             self._state = noisy[0]
         state = self._state_after(noisy)
         self._state = state
-        counts = np.round(state / self.params.count_n) * self.params.count_n
-        self.last_n = np.clip(counts, -self.params.range_n, self.params.range_n)
+        # Quantize to counts (rint is np.round with 0 decimals), then saturate at the range.
+        counts = state / self._count_n
+        np.rint(counts, out=counts)
+        counts *= self._count_n
+        _clip(counts, -self._range_n, self._range_n, out=counts)  # np.clip, in place
+        self.last_n = counts.reshape(self._shape)
         return self.last_n

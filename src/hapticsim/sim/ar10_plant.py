@@ -3,11 +3,13 @@
 Everything above this module sees `SensorFrame`s (tared, noisy fingertip forces and
 joint positions) and sends `HandCommand`s (servo position references); a hardware
 plant for the real AR10 fills the same frame. Sensors are read from `sensordata`
-through indices computed once at load time (reading by name costs ~20 us a step).
+through indices computed once at load time (reading by name costs ~20 us a step), as
+slices where the sensors are adjacent; the per-step path allocates little (see `step`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -17,6 +19,11 @@ from hapticsim.assets import asset_path
 from hapticsim.errors import ConfigError
 from hapticsim.plant import TRIPOD_FINGERS, HandCommand, SensorFrame
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
+
+try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - other numpy layouts
+    _clip = np.clip
 
 #: Objects of Sec. V-A of the AR10 paper, one scene file each.
 AR10_OBJECTS: tuple[str, ...] = ("cube", "cylinder", "sphere")
@@ -36,6 +43,14 @@ class GroundTruth:
     object_pos_m: np.ndarray  # (3,)
     object_quat: np.ndarray  # (4,) w, x, y, z
     object_drop_m: float  # how far the object sank below its pose at support removal
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """A slice selecting the same entries as a flat index array when they are consecutive."""
+    flat = np.asarray(index).ravel()
+    if flat.size and np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size)):
+        return slice(int(flat[0]), int(flat[0]) + flat.size)
+    return flat
 
 
 def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
@@ -96,7 +111,26 @@ class Ar10MujocoPlant:
         self.support_lower_s = support_lower_s
         self.sensors = ForceSensorArray(self.sensor_params, len(TRIPOD_FINGERS), m.opt.timestep,
                                         np.random.default_rng(0))
-        self._raw = np.zeros((self.substeps, len(TRIPOD_FINGERS), 3))
+        n_tips = len(TRIPOD_FINGERS)
+        # Hot-path views and selectors (MjData's arrays keep their address for its life).
+        self._sensordata = self.data.sensordata
+        self._force_sel = _as_slice(self._force_index)  # flat (9,) in thumb/index/middle x/y/z order
+        self._contact_sel = _as_slice(self._contact_index)
+        self._joint_sel = _as_slice(self._joint_index)
+        self._site_sel = _as_slice(np.array(self._site_ids))
+        self._tip_mass_col = self._tip_mass[:, None]
+        self._raw = np.zeros((self.substeps, n_tips, 3))
+        self._raw_flat = self._raw.reshape(self.substeps, n_tips * 3)
+        # Per-substep copy of the tip force sensors as a memoryview copy (a plain memcpy,
+        # about half the cost of a numpy slice assignment) when the sensors are adjacent.
+        if isinstance(self._force_sel, slice):
+            self._force_src = memoryview(self._sensordata)[self._force_sel]
+            self._raw_rows = [memoryview(self._raw_flat[k]) for k in range(self.substeps)]
+        else:
+            self._force_src = None
+        # Last rows of the tip sites' rotation matrices, a live view (see `_weight_in_sites`).
+        self._site_zrows = (self.data.site_xmat[self._site_sel, 6:9]
+                            if isinstance(self._site_sel, slice) else None)
         self.reset(seed=0)
 
     # -- Plant protocol -------------------------------------------------------------
@@ -108,23 +142,36 @@ class Ar10MujocoPlant:
         self._support_home = d.mocap_pos[self._support_mocap].copy()
         self._support_t = None
         self._drop_ref_z = None
+        # Gravity is read here, once per episode.
+        self._gravity = m.opt.gravity.copy()
+        self._gravity_z_only = bool(self._gravity[0] == 0.0 and self._gravity[1] == 0.0)
         self._gravity_sign = self._calibrate_gravity_sign()
         self.sensors.reset(np.random.default_rng(seed))
         self.faults: tuple[str, ...] = ()
         return self._frame(np.repeat(self._compensated()[None], 1, axis=0))
 
     def apply(self, command: HandCommand) -> None:
-        self.data.ctrl[:] = np.clip(command.joint_ref_rad, self.ctrl_low, self.ctrl_high)
+        # np.clip(ref, low, high), written straight into ctrl.
+        _clip(command.joint_ref_rad, self.ctrl_low, self.ctrl_high, out=self.data.ctrl)
 
     def step(self) -> SensorFrame:
         m, d = self.model, self.data
-        for k in range(self.substeps):
-            mujoco.mj_step(m, d)
-            self._raw[k] = d.sensordata[self._force_index]
+        mj_step = mujoco.mj_step
+        source = self._force_src
+        if source is not None:
+            for row in self._raw_rows:
+                mj_step(m, d)
+                row[:] = source
+        else:
+            raw, sensordata, force = self._raw_flat, self._sensordata, self._force_sel
+            for k in range(self.substeps):
+                mj_step(m, d)
+                raw[k] = sensordata[force]
         # The tip's weight in the sensor frame barely turns within one control period.
-        self._raw -= self._gravity_sign * self._gravity_in_sites()
-        self._move_support()
-        if not np.all(np.isfinite(d.qpos)):
+        self._raw -= self._signed_gravity_in_sites()
+        if self._support_t is not None:
+            self._move_support()
+        if not all(map(math.isfinite, d.qpos.tolist())):
             raise FloatingPointError("physics diverged (NaN in qpos)")
         return self._frame(self._raw)
 
@@ -143,24 +190,54 @@ class Ar10MujocoPlant:
 
     def truth(self) -> GroundTruth:
         d = self.data
-        z = float(d.xpos[self._object_body, 2])
+        pos = d.xpos[self._object_body]
+        z = float(pos[2])
         drop = 0.0 if self._drop_ref_z is None else max(0.0, self._drop_ref_z - z)
-        return GroundTruth(contact_force_n=d.sensordata[self._contact_index].copy(),
-                           object_pos_m=d.xpos[self._object_body].copy(),
+        return GroundTruth(contact_force_n=np.array(self._contact_forces()),
+                           object_pos_m=pos.copy(),
                            object_quat=d.xquat[self._object_body].copy(), object_drop_m=drop)
 
     def true_force_magnitude_n(self) -> np.ndarray:
         """|contact force| on each tip from the contact sensors (no sensor model) [N]."""
-        return np.linalg.norm(self.data.sensordata[self._contact_index], axis=1)
+        f = self._contact_forces()
+        return np.sqrt(np.add.reduce(f * f, axis=1))  # what np.linalg.norm(f, axis=1) computes
+
+    def object_drop_m(self) -> float:
+        """`truth().object_drop_m` alone: how far the object sank since support removal [m]."""
+        if self._drop_ref_z is None:
+            return 0.0
+        return max(0.0, self._drop_ref_z - float(self.data.xpos[self._object_body, 2]))
 
     def warnings(self) -> int:
         """Total MuJoCo warnings raised since reset (instability, contact overflow...)."""
         return int(sum(w.number for w in self.data.warning))
 
     # -- internals ---------------------------------------------------------------------
+    def _contact_forces(self) -> np.ndarray:
+        """(3, 3) net contact force on each tip, world frame (may be a view of sensordata)."""
+        sel = self._contact_sel
+        if isinstance(sel, slice):
+            return self._sensordata[sel].reshape(-1, 3)
+        return self._sensordata[self._contact_index]
+
     def _gravity_in_sites(self) -> np.ndarray:
-        xmat = self.data.site_xmat[self._site_ids].reshape(-1, 3, 3)
-        return np.einsum("kji,j->ki", xmat, self.model.opt.gravity) * self._tip_mass[:, None]
+        """Each tip's weight m g in its sensor frame, R^T g m, shape (3, 3)."""
+        return self._weight_in_sites(1.0)
+
+    def _signed_gravity_in_sites(self) -> np.ndarray:
+        """`_gravity_sign * _gravity_in_sites()` (the sign folded in exactly)."""
+        return self._weight_in_sites(self._gravity_sign)
+
+    def _weight_in_sites(self, sign: float) -> np.ndarray:
+        if self._gravity_z_only and self._site_zrows is not None:
+            # g^T R = g_z R[2, :] exactly (the other terms are 0 * R); a negative sign
+            # only flips every product, so folding it into g_z changes no bit.
+            weight = self._site_zrows * (sign * float(self._gravity[2]))
+        else:
+            xmat = self.data.site_xmat[self._site_ids].reshape(-1, 3, 3)
+            weight = np.matmul(sign * self._gravity, xmat)  # (3,) @ (k, 3, 3): g^T R_k
+        weight *= self._tip_mass_col
+        return weight
 
     def _calibrate_gravity_sign(self) -> float:
         """The sign with which the tip's weight appears in the force sensor (no contact at reset)."""
@@ -177,11 +254,11 @@ class Ar10MujocoPlant:
         if self._support_t is None:
             return
         progress = min(1.0, (self.data.time - self._support_t) / self.support_lower_s)
-        target = self._support_home.copy()
-        target[2] -= self.support_drop_m * progress
-        self.data.mocap_pos[self._support_mocap] = target
+        home = self._support_home
+        self.data.mocap_pos[self._support_mocap] = (home[0], home[1],
+                                                    home[2] - self.support_drop_m * progress)
 
     def _frame(self, physics_forces: np.ndarray) -> SensorFrame:
         forces = self.sensors.sample(physics_forces)
         return SensorFrame(time_s=float(self.data.time), fingertip_force_n=forces,
-                           joint_pos_rad=self.data.sensordata[self._joint_index], faults=self.faults)
+                           joint_pos_rad=self._sensordata[self._joint_sel], faults=self.faults)

@@ -10,7 +10,7 @@
   -->
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"
+  <option timestep="0.004" integrator="implicitfast" cone="elliptic" impratio="10"
           noslip_iterations="2"/>
 
   <default>
