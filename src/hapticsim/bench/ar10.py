@@ -23,7 +23,7 @@ from hapticsim.errors import ConfigError
 PAPER_TABLE_II_RMSE_N = {"heuristic": 0.0525, "fuzzy": 0.040, "nn": 0.025}
 PAPER_NAMES = {"heuristic": "Model-Based", "fuzzy": "Fuzzy-based", "nn": "Neural Network-Based"}
 
-DEFAULT_CONTROLLERS = ("heuristic", "fuzzy", "pid")
+DEFAULT_CONTROLLERS = ("heuristic", "fuzzy", "nn", "pid")
 SIGNAL_LABELS = {"force_n": ("thumb", "index", "middle"), "true_force_n": ("thumb", "index", "middle"),
                  "gains": ("thumb", "index", "middle")}
 

@@ -185,7 +185,7 @@ class Ar10TripodTask:
         return self.round_step >= self.params.round_steps
 
     def dropped(self) -> bool:
-        return self.plant.truth().object_drop_m > self.params.drop_threshold_m
+        return self.plant.object_drop_m() > self.params.drop_threshold_m
 
     def step(self, sigma_input: float | None = None, gains: np.ndarray | None = None) -> StepRecord:
         """One control period; `sigma_input` / `gains` override the person / controller."""
