@@ -1,13 +1,13 @@
 """`hapticsim bench ar10` end to end, its metrics, and the per-finger reference modes."""
 
 import json
-import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from conftest import rerun_cli
 from hapticsim.bench.ar10 import tracking_metrics
 from hapticsim.envs.ar10_task import Ar10TaskParams, finger_references
 
@@ -59,11 +59,14 @@ def test_bench_cli_writes_results_rerun_and_table(tmp_path):
         assert 0.0 < r["metrics"]["rmse_n"] < 0.3
     again = hapticsim(*args[:-5], "--out", str(out), "--resume", "--no-progress")
     assert again.returncode == 0 and len(out.read_text().splitlines()) == 2  # nothing re-run
-    if shutil.which("rerun"):
-        printed = subprocess.run(["rerun", "rrd", "print", "-v", str(rrd)], capture_output=True, text=True)
-        for entity in ("force_n/thumb", "force_ref_n", "sigma_input", "gains/index", "vibration",
-                       "bodies/object"):
-            assert entity in printed.stdout
+    rerun = rerun_cli()
+    assert rerun is not None, "rerun-sdk installs the rerun CLI"
+    verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    printed = subprocess.run([rerun, "rrd", "print", "-v", str(rrd)], capture_output=True, text=True)
+    for entity in ("force_n/thumb", "force_ref_n", "sigma_input", "gains/index", "vibration",
+                   "bodies/object"):
+        assert entity in printed.stdout
 
 
 @pytest.mark.parametrize("args, match", [

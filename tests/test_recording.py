@@ -1,14 +1,14 @@
 """A Rerun file is written, verifies with `rerun rrd verify`, and holds the expected entities."""
 
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
+from conftest import rerun_cli
 from hapticsim.recording import Recorder, SignalBuffer
 
-RERUN = shutil.which("rerun")
+RERUN = rerun_cli()
 
 
 def write_sample(path):
