@@ -81,3 +81,14 @@ def test_bench_bad_values_are_one_line(args, match):
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     assert match in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_default_bench_grid_is_the_documented_one():
+    from hapticsim.bench import load_system
+    from hapticsim.cli import build_parser
+
+    args = build_parser().parse_args(["bench", "ar10"])
+    trials, _ = load_system("ar10").build(args)
+    assert args.seeds == 3
+    assert {t.controller for t in trials} == {"heuristic", "fuzzy", "nn", "pid"}
+    assert len(trials) == 4 * 3 * 3 * 3  # controllers x objects x users x seeds

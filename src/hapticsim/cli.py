@@ -63,8 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     for name in sorted(SYSTEMS):
         system = load_system(name)
         sub = systems.add_parser(name, help=system.help, description=system.help)
-        system.add_arguments(sub)
         _add_run_options(sub)
+        system.add_arguments(sub)  # after the shared options, so its set_defaults win
 
     from hapticsim.commands import add_calibrate_arguments, add_run_arguments, add_train_arguments
 
