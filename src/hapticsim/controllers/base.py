@@ -27,3 +27,15 @@ class ForceController(Protocol):
     def reset(self) -> None: ...
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray: ...
+
+
+def tripod_inputs(reference_n, force_n) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a controller call's inputs: references (3,) or scalar, forces (3,) [N]."""
+    reference = np.asarray(reference_n, dtype=np.float64)
+    force = np.asarray(force_n, dtype=np.float64)
+    if force.shape != (3,) or reference.shape not in ((3,), ()):
+        raise ValueError(
+            f"reference_n and force_n must have shape (3,) (thumb, index, middle), "
+            f"got {reference.shape} and {force.shape}"
+        )
+    return reference, force

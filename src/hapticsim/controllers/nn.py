@@ -37,6 +37,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hapticsim.controllers.base import tripod_inputs
+
 if TYPE_CHECKING:  # pragma: no cover
     import torch
 
@@ -404,13 +406,7 @@ class NnForceController:
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma] from references and |f| [N], (3,)."""
-        reference = np.asarray(reference_n, dtype=np.float64)
-        force = np.asarray(force_n, dtype=np.float64)
-        if force.shape != (3,) or reference.shape not in ((3,), ()):
-            raise ValueError(
-                f"reference_n and force_n must have shape (3,) (thumb, index, middle), "
-                f"got {reference.shape} and {force.shape}"
-            )
+        reference, force = tripod_inputs(reference_n, force_n)
         f_ref = float(reference[0]) if reference.ndim else float(reference)
         if not math.isfinite(f_ref):
             raise ValueError(f"reference_n must be finite, got {reference.tolist()}")

@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from hapticsim.controllers.base import tripod_inputs
+
 from hapticsim.controllers.fuzzy import RateEstimator
 
 __all__ = ["PidGains", "PidLaw", "PidGainScheduler", "PidSigmaController"]
@@ -185,13 +187,7 @@ class PidGainScheduler:
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma], shape (3,)."""
-        reference = np.asarray(reference_n, dtype=np.float64)
-        force = np.asarray(force_n, dtype=np.float64)
-        if force.shape != (3,) or reference.shape not in ((3,), ()):
-            raise ValueError(
-                f"reference_n and force_n must have shape (3,) (thumb, index, middle), "
-                f"got {reference.shape} and {force.shape}"
-            )
+        reference, force = tripod_inputs(reference_n, force_n)
         finite = np.isfinite(force)
         if finite.all():
             return self.k0 + self.law.update(reference - force, force)
@@ -254,13 +250,7 @@ class PidSigmaController:
 
     def __call__(self, reference_n: np.ndarray | float, force_n: np.ndarray) -> float:
         """sigma_input for this period from references and |f| [N]."""
-        reference = np.asarray(reference_n, dtype=np.float64)
-        force = np.asarray(force_n, dtype=np.float64)
-        if force.shape != (3,) or reference.shape not in ((3,), ()):
-            raise ValueError(
-                f"reference_n and force_n must have shape (3,) (thumb, index, middle), "
-                f"got {reference.shape} and {force.shape}"
-            )
+        reference, force = tripod_inputs(reference_n, force_n)
         f = force[self.finger]
         r = reference if reference.shape == () else reference[self.finger]
         if not math.isfinite(f):
