@@ -280,6 +280,7 @@ def test_fuzzy_box_proposals_are_valid_fis():
     for _ in range(8):
         x = opt.ask()
         FuzzyParams.from_vector(x)  # raises if not a valid FIS
+        assert FuzzyParams.is_valid(x) and FuzzyParams.in_bounds(x)
         opt.tell(x, 1 if np.sum((x - target) ** 2) < np.sum((opt.best - target) ** 2) else -1)
 
 
