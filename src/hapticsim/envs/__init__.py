@@ -10,7 +10,9 @@ import gymnasium
 
 #: env id -> entry point. Only environments that exist are listed.
 ENV_ENTRY_POINTS: dict[str, str] = {
+    "hapticsim/RMLGlove-v0": "hapticsim.envs.rml_glove:RmlGloveEnv",
     "hapticsim/AR10Tripod-v0": "hapticsim.envs.ar10_tripod:Ar10TripodEnv",
+    "hapticsim/FingerExplore-v0": "hapticsim.envs.finger_explore:FingerExploreEnv",
 }
 
 

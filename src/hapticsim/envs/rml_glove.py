@@ -1,0 +1,222 @@
+"""`hapticsim/RMLGlove-v0`: assist a (possibly impaired) wearer of the RML glove into a grasp."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hapticsim.errors import ConfigError
+from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer, WearerParams
+from hapticsim.prediction.dataset import minimum_jerk
+from hapticsim.prediction.pca import fit_pca
+from hapticsim.prediction.trajectory import GpParams, TrajectoryParams, TrajectoryPredictor, fit_gp_table, \
+    resample_normalized
+from hapticsim.sim.glove_plant import POT_NOISE_DEG, GloveMujocoPlant
+
+_GRASP_NUMBERS = tuple(range(len(GLOVE_GRASP_NAMES)))
+
+
+def make_glove_predictor(seed: int = 0, trials_per_grasp: int = 5) -> TrajectoryPredictor:
+    """Trajectory predictor (Eq. 10-17 of the grasp-prediction paper) over MCP angles only, as in
+    the glove experiment of Sec. III-B, trained on **synthetic** glove recordings: per grasp
+    ``trials_per_grasp`` minimum-jerk reaches from the open hand, 1.0-1.6 s, 20 Hz, with the
+    potentiometer's U(-6.3, 6.3) deg noise. Labels are indices into `GLOVE_GRASP_NAMES`."""
+    rng = np.random.default_rng(seed)
+    gp = GpParams(n_resample=25)
+    labels, curves, finals = [], [], []
+    for k, target in enumerate(np.degrees(GLOVE_TARGETS_RAD)):
+        for _ in range(trials_per_grasp):
+            duration = rng.uniform(1.0, 1.6)
+            t = np.arange(0.0, duration + 1e-9, 0.05)
+            path = target * minimum_jerk(t / duration)[:, None]
+            path = path + rng.uniform(-POT_NOISE_DEG, POT_NOISE_DEG, path.shape)
+            labels.append(k)
+            curves.append(resample_normalized(t, path, gp.n_resample))
+            finals.append(path[-1])
+    pca = fit_pca(np.array(finals), 3)
+    table = fit_gp_table(np.stack(curves) @ pca.components, labels, _GRASP_NUMBERS, gp)
+    params = TrajectoryParams(measurement_variance_deg2=POT_NOISE_DEG**2 / 3.0, max_history=60)
+    return TrajectoryPredictor(table, pca, params)
+
+
+class RmlGloveEnv(gym.Env):
+    """Drive the five SEAs of the RML glove so that the wearer reaches the intended grasp.
+
+    ## Description
+    A MuJoCo hand wears the RML glove (`assets/rml_glove`, Sec. III-B and Eq. 21 of the
+    grasp-prediction paper): per digit a position-servoed motor drives the coupled MCP/PIP/DIP
+    chain through a series elastic spring. A simulated wearer (`hapticsim.human.wearer`)
+    reaches from the open hand toward one of the glove's five grasps (medium cylinder, ring,
+    tripod, quadpod, ventral) along a minimum-jerk path, with joint torques scaled by
+    (1 - `impairment`). The agent commands the motors; `hapticsim.controllers.assist` is the
+    built-in Eq. 22 shifting-authority controller that can play this role. A trajectory
+    predictor (Eq. 10-17) trained on synthetic glove data runs on the noisy MCP readings.
+
+    ## Action Space
+    `Box(-1, 1, (5,), float32)`: motor position references, a -> (a + 1) / 2 * max
+
+    | index | meaning | min | max | maps to | unit |
+    |---|---|---|---|---|---|
+    | 0 | thumb motor | -1 | 1 | 0 .. 0.9599 (55 deg) | rad |
+    | 1 | index motor | -1 | 1 | 0 .. 1.3963 (80 deg) | rad |
+    | 2 | middle motor | -1 | 1 | 0 .. 1.3963 | rad |
+    | 3 | ring motor | -1 | 1 | 0 .. 1.3963 | rad |
+    | 4 | little motor | -1 | 1 | 0 .. 1.3963 | rad |
+
+    ## Observation Space
+    `Box(float32, (10,))`, or `(15,)` with `observe_prediction=True` (values clipped)
+
+    | index | meaning | min | max | unit |
+    |---|---|---|---|---|
+    | 0 | thumb MCP potentiometer (20 Hz, U(-6.3, 6.3) deg noise) | -1.0 | 1.8 | rad |
+    | 1 | index MCP potentiometer | -1.0 | 1.8 | rad |
+    | 2 | middle MCP potentiometer | -1.0 | 1.8 | rad |
+    | 3 | ring MCP potentiometer | -1.0 | 1.8 | rad |
+    | 4 | little MCP potentiometer | -1.0 | 1.8 | rad |
+    | 5 | thumb SEA deflection (mcp - motor) | -1.0 | 1.0 | rad |
+    | 6 | index SEA deflection | -1.0 | 1.0 | rad |
+    | 7 | middle SEA deflection | -1.0 | 1.0 | rad |
+    | 8 | ring SEA deflection | -1.0 | 1.0 | rad |
+    | 9 | little SEA deflection | -1.0 | 1.0 | rad |
+    | 10 | P(medium_cylinder) (softmax of Eq. 16's L'_k) | 0 | 1 | 1 |
+    | 11 | P(ring) | 0 | 1 | 1 |
+    | 12 | P(tripod) | 0 | 1 | 1 |
+    | 13 | P(quadpod) | 0 | 1 | 1 |
+    | 14 | P(ventral) | 0 | 1 | 1 |
+
+    ## Rewards
+    `reward = grasp + force`: grasp = -mean |q_mcp - q*| [rad] of the true MCP angles against
+    the intended grasp's targets; force = -`force_weight` * mean |tau_SEA| [N m], the spring
+    torque between glove and finger (the interaction force). Both terms are in `info`.
+
+    ## Starting State
+    Keyframe `open` (hand straight, motors at 0); the wearer starts moving 0.1 s later with a
+    reach duration drawn in 1.0-1.6 s; the grasp is `grasp` or, if None, drawn per episode.
+
+    ## Episode End
+    No termination; truncated after `episode_s` (default 3 s = 60 steps at 20 Hz).
+
+    ## Arguments
+    grasp (None | "medium_cylinder" | "ring" | "tripod" | "quadpod" | "ventral"), impairment
+    in [0, 1), observe_prediction (bool), episode_s, force_weight, render_mode
+    (None | "rgb_array"), width, height.
+
+    ## Version History
+    v0: first version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(self, grasp: str | None = None, impairment: float = 0.5, observe_prediction: bool = False,
+                 episode_s: float = 3.0, force_weight: float = 1.0, render_mode: str | None = None,
+                 width: int = 320, height: int = 240) -> None:
+        if grasp is not None and grasp not in GLOVE_GRASP_NAMES:
+            raise ConfigError(f"unknown grasp {grasp!r}; valid: None, {', '.join(GLOVE_GRASP_NAMES)}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
+        if not (math.isfinite(episode_s) and episode_s > 0):
+            raise ConfigError(f"episode_s must be > 0, got {episode_s}")
+        if not (math.isfinite(force_weight) and force_weight >= 0):
+            raise ConfigError(f"force_weight must be >= 0, got {force_weight}")
+        self.wearer = SimulatedWearer(impairment, WearerParams())  # validates impairment
+        self.impairment = self.wearer.impairment
+        self.grasp = grasp
+        self.observe_prediction = bool(observe_prediction)
+        self.force_weight = float(force_weight)
+        self.plant = GloveMujocoPlant(control_dt_s=0.05)
+        self.max_steps = int(round(episode_s / self.plant.control_dt_s))
+        self.predictor = make_glove_predictor() if self.observe_prediction else None
+        self.render_mode = render_mode
+        self._size = (height, width)
+        self._renderer = None
+        self.action_space = spaces.Box(-1.0, 1.0, (5,), np.float32)
+        n = 15 if self.observe_prediction else 10
+        low = np.array([-1.0] * 5 + [-1.0] * 5 + [0.0] * 5, dtype=np.float32)[:n]
+        high = np.array([1.8] * 5 + [1.0] * 5 + [1.0] * 5, dtype=np.float32)[:n]
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._probs = np.full(5, 0.2)
+        self._frame = self.plant.reset(0)
+
+    # -- helpers ---------------------------------------------------------------------
+    def action_to_motor_rad(self, action: np.ndarray) -> np.ndarray:
+        return self.plant.ctrl_low + (np.asarray(action) + 1.0) * 0.5 * (self.plant.ctrl_high - self.plant.ctrl_low)
+
+    def motor_rad_to_action(self, motor_rad: np.ndarray) -> np.ndarray:
+        a = 2.0 * (np.asarray(motor_rad) - self.plant.ctrl_low) / (self.plant.ctrl_high - self.plant.ctrl_low) - 1.0
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    def _update_prediction(self) -> None:
+        if self.predictor is None:
+            return
+        pred = self.predictor.update(self._frame.pot_sample_time_s, np.degrees(self._frame.mcp_rad))
+        score = pred.log_likelihood - np.max(pred.log_likelihood)
+        e = np.exp(score)
+        self._probs = e / e.sum()
+
+    def _observation(self) -> np.ndarray:
+        parts = [self._frame.mcp_rad, self._frame.sea_rad]
+        if self.observe_prediction:
+            parts.append(self._probs)
+        obs = np.concatenate(parts)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def _info(self, **extra: Any) -> dict[str, Any]:
+        info = {"time_s": self._frame.time_s, "grasp": self.wearer.grasp_name,
+                "target_mcp_rad": self.wearer.target_rad.copy(), "true_mcp_rad": self.plant.true_mcp_rad(),
+                "motor_rad": self._frame.motor_rad.copy(), "sea_torque_nm": self._frame.sea_torque_nm.copy()}
+        if self.observe_prediction:
+            k = int(np.argmax(self._probs))
+            info.update(grasp_probabilities=self._probs.copy(), predicted_grasp=GLOVE_GRASP_NAMES[k],
+                        predicted_target_mcp_rad=GLOVE_TARGETS_RAD[k].copy(), confidence=float(self._probs[k]))
+        info.update(extra)
+        return info
+
+    # -- gym API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        plant_seed = int(self.np_random.integers(2**31))
+        grasp = self.grasp or GLOVE_GRASP_NAMES[int(self.np_random.integers(len(GLOVE_GRASP_NAMES)))]
+        self._frame = self.plant.reset(plant_seed)
+        self.wearer.start(grasp, self.plant.true_mcp_rad(), rng=self.np_random, start_time_s=self.plant.time_s)
+        self._steps = 0
+        self._probs = np.full(5, 0.2)
+        if self.predictor is not None:
+            self.predictor.reset()
+            self._update_prediction()
+        return self._observation(), self._info()
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action contains NaN or inf: {action}")
+        action = np.clip(action, -1.0, 1.0)
+        self._frame = self.plant.step(self.action_to_motor_rad(action), self.wearer)
+        self._steps += 1
+        self._update_prediction()
+        grasp_term = -float(np.mean(np.abs(self.plant.true_mcp_rad() - self.wearer.target_rad)))
+        force_term = -self.force_weight * float(np.mean(np.abs(self._frame.sea_torque_nm)))
+        truncated = self._steps >= self.max_steps
+        info = self._info(reward_grasp=grasp_term, reward_force=force_term)
+        return self._observation(), grasp_term + force_term, False, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        import mujoco
+
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.plant.model, *self._size)
+            self._camera = mujoco.MjvCamera()
+            self._camera.lookat[:] = self.plant.palm_pos_m() + np.array([0.06, 0.0, 0.0])
+            self._camera.distance, self._camera.azimuth, self._camera.elevation = 0.4, 150.0, -25.0
+        self._renderer.update_scene(self.plant.data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

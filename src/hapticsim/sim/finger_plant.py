@@ -1,0 +1,283 @@
+"""The planar 2-DoF contact-sensing finger (platform-a) as a plant: MuJoCo behind a frame seam.
+
+Everything above this module sees `FingerFrame`s (the F/T wrench in the sensor frame with
+a Nano17-like sensor model, joint angles) and sends joint position references; a hardware
+plant for the real finger would fill the same frame. The scene is
+`assets/finger2dof_mjcf/scene_<object>.xml` (see its README: frames, sensors, stage).
+Sensors are read from `sensordata` through indices computed once at load time.
+
+F/T model (Nano17-like, `FtSensorParams`), applied at the 500 Hz physics rate:
+  1. the environment's wrench on the tip in the sensor frame (the ICS convention of
+     `sensing/ics.py`, Eq. 1 of the exploration paper): f = -f_s - R^T m g,
+     t = -t_s - R^T (r_com x m g), the tip's weight removed (what taring does);
+  2. a first-order DAQ low-pass (default 50 Hz cutoff; ASSUMPTION, the paper names no
+     filter), sampled at the control rate;
+  3. white Gaussian noise, force SD 0.003 N and torque SD 1.5e-5 N m (ASSUMPTION: about
+     half a count of the resolution below, typical of a Nano17 on a quiet DAQ; the paper
+     gives no figure);
+  4. quantisation to the Nano17 SI-25-0.25 resolution: 1/160 N and 1/32 N mm.
+
+Stage modes (Sec. 4.1 and Fig. 10 of the exploration paper), all drawn from the rng seeded
+at `reset`:
+  * "fixed": the stage holds still;
+  * "random": the linear guide of Fig. 10: every 0.5-2 s a 2-4 mm displacement of
+    `stage_x` (random sign, kept within +-10 mm), ramped over 0.2-0.5 s;
+  * "handheld": the object held by hand: slow drift of 1-3 mm peak on `stage_y` and
+    `stage_z` (two raised-cosine components of 0.1-0.6 Hz, starting from rest) plus a
+    0.05-0.15 mm physiological tremor at 8-12 Hz (ASSUMPTION: the paper says only that
+    "the object was moving slightly (1-3 mm)").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hapticsim.assets import asset_path
+from hapticsim.errors import ConfigError
+
+__all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "FingerFrame", "FingerTruth",
+           "FingerMujocoPlant"]
+
+#: Objects of the finger scenes (Fig. 9 of the exploration paper), one scene file each.
+FINGER_OBJECTS: tuple[str, ...] = (
+    "smooth_plate", "high_friction_plate", "rough_plate", "convex_pattern", "concave_pattern",
+    "bulb", "cup", "bottle", "sponge", "soft_sponge_on_plastic", "finger_like", "spring",
+)
+#: How the object's stage moves during an exploration (see the module docstring).
+STAGE_MODES: tuple[str, ...] = ("fixed", "random", "handheld")
+KEYFRAMES: tuple[str, ...] = ("hover", "touch")
+
+
+@dataclass(frozen=True)
+class FtSensorParams:
+    """Nano17-like F/T sensor model (see the module docstring for the sources)."""
+
+    force_resolution_n: float = 1.0 / 160.0
+    torque_resolution_n_m: float = 1.0 / 32.0 * 1e-3
+    force_noise_sd_n: float = 0.003
+    torque_noise_sd_n_m: float = 1.5e-5
+    cutoff_hz: float | None = 50.0
+
+    def __post_init__(self) -> None:
+        for name in ("force_resolution_n", "torque_resolution_n_m", "force_noise_sd_n",
+                     "torque_noise_sd_n_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"FtSensorParams.{name} must be >= 0, got {value!r}")
+        if self.cutoff_hz is not None and not (math.isfinite(self.cutoff_hz) and self.cutoff_hz > 0):
+            raise ConfigError(f"FtSensorParams.cutoff_hz must be > 0 or None, got {self.cutoff_hz!r}")
+
+
+@dataclass(frozen=True)
+class FingerFrame:
+    """One control period's sensor reading (what the real finger's software would see).
+
+    Attributes:
+        time_s: simulation time at the end of the period.
+        force_n: (3,) environment's force on the tip, sensor frame [N] (ICS convention).
+        torque_n_m: (3,) its torque about the F/T origin, sensor frame [N m].
+        joint_pos_rad: (2,) (theta_1, theta_2) of Eq. 2-6 (encoders).
+        joint_vel_rad_s: (2,) joint velocities.
+    """
+
+    time_s: float
+    force_n: np.ndarray
+    torque_n_m: np.ndarray
+    joint_pos_rad: np.ndarray
+    joint_vel_rad_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class FingerTruth:
+    """What the simulator knows and the real rig would not (tests, metrics, logs)."""
+
+    in_contact: bool
+    contact_force_world_n: np.ndarray  # (3,) force the tip applies to the object, world
+    stage_pos_m: np.ndarray  # (3,) stage_x, stage_y, stage_z
+
+
+def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
+    sensor_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    if sensor_id < 0:
+        names = [model.sensor(i).name for i in range(model.nsensor)]
+        raise ValueError(f"sensor {name!r} not in the model; available: {names}")
+    start = int(model.sensor_adr[sensor_id])
+    return slice(start, start + int(model.sensor_dim[sensor_id]))
+
+
+class FingerMujocoPlant:
+    """MuJoCo finger pressing on one object of Fig. 9 carried by the Fig. 10 stage.
+
+    Args:
+        object_name: one of FINGER_OBJECTS.
+        control_dt_s: control period (0.01 s = 100 Hz, Sec. 2); a whole multiple of the
+            2 ms model timestep.
+        stage_mode: one of STAGE_MODES.
+        sensor: the F/T sensor model.
+    """
+
+    def __init__(self, object_name: str = "smooth_plate", control_dt_s: float = 0.01,
+                 stage_mode: str = "fixed", sensor: FtSensorParams | None = None) -> None:
+        if object_name not in FINGER_OBJECTS:
+            raise ConfigError(f"unknown object {object_name!r}; valid: {', '.join(FINGER_OBJECTS)}")
+        if stage_mode not in STAGE_MODES:
+            raise ConfigError(f"unknown stage_mode {stage_mode!r}; valid: {', '.join(STAGE_MODES)}")
+        self.object_name = object_name
+        self.stage_mode = stage_mode
+        self.sensor_params = sensor or FtSensorParams()
+        path = asset_path("finger2dof_mjcf", f"scene_{object_name}.xml")
+        self.model = mujoco.MjModel.from_xml_path(str(path))
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        substeps = control_dt_s / m.opt.timestep
+        if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
+            raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
+                              f"model timestep {m.opt.timestep}")
+        self.substeps = int(round(substeps))
+        self.control_dt_s = float(control_dt_s)
+        self._force_sel = _sensor_slice(m, "finger_tip_force")
+        self._torque_sel = _sensor_slice(m, "finger_tip_torque")
+        self._contact_sel = _sensor_slice(m, "finger_tip_contact")
+        self._jpos_index = np.array([_sensor_slice(m, f"finger_j{i}_pos").start for i in (1, 2)])
+        self._jvel_index = np.array([_sensor_slice(m, f"finger_j{i}_vel").start for i in (1, 2)])
+        self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "finger_tip_ft")
+        self._tip_body = int(m.site_bodyid[self._site])
+        self._tip_mass = float(m.body_subtreemass[self._tip_body])
+        self._keys = {k: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, k) for k in KEYFRAMES}
+        self.joint_low = m.actuator_ctrlrange[:2, 0].copy()
+        self.joint_high = m.actuator_ctrlrange[:2, 1].copy()
+        self._stage_qadr = np.array([m.jnt_qposadr[m.joint(f"stage_{a}").id] for a in "xyz"])
+        self._raw = np.zeros(6)
+        self._filtered = np.zeros(6)
+        cutoff = self.sensor_params.cutoff_hz
+        self._alpha = 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * m.opt.timestep)
+        self.reset(seed=0)
+
+    # -- plant interface --------------------------------------------------------------
+    def reset(self, seed: int | None = None, keyframe: str = "hover",
+              stage_x_offset_m: float = 0.0) -> FingerFrame:
+        """Keyframe `hover` (or `touch`), stage at (stage_x_offset_m, 0, 0), new stage plan."""
+        if keyframe not in KEYFRAMES:
+            raise ConfigError(f"unknown keyframe {keyframe!r}; valid: {', '.join(KEYFRAMES)}")
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self._keys[keyframe])
+        d.qpos[self._stage_qadr[0]] = stage_x_offset_m
+        d.ctrl[2] = stage_x_offset_m
+        mujoco.mj_forward(m, d)
+        self._rng = np.random.default_rng(seed)
+        self._stage_home = np.array([stage_x_offset_m, 0.0, 0.0])
+        self._plan_stage()
+        self._t0 = float(d.time)
+        raw = self._read_raw()
+        self._filtered[:] = raw
+        return self._frame()
+
+    def apply(self, joint_ref_rad: np.ndarray) -> None:
+        """Servo references (theta_1, theta_2) [rad], clipped to the joint ranges."""
+        ref = np.asarray(joint_ref_rad, dtype=np.float64)
+        self.data.ctrl[:2] = np.clip(ref, self.joint_low, self.joint_high)
+
+    def step(self) -> FingerFrame:
+        """One control period: stage update, `substeps` physics steps, DAQ filter, sample."""
+        m, d = self.model, self.data
+        d.ctrl[2:5] = self._stage_target(float(d.time) - self._t0)
+        alpha, filtered = self._alpha, self._filtered
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+            filtered += alpha * (self._read_raw() - filtered)
+        if not all(map(math.isfinite, d.qpos.tolist())):
+            raise FloatingPointError("physics diverged (NaN in qpos)")
+        return self._frame()
+
+    def close(self) -> None:
+        pass
+
+    # -- ground truth ---------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    def truth(self) -> FingerTruth:
+        c = self.data.sensordata[self._contact_sel]
+        return FingerTruth(in_contact=bool(c[0] > 0), contact_force_world_n=c[1:4].copy(),
+                           stage_pos_m=self.data.qpos[self._stage_qadr].copy())
+
+    def true_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """The unfiltered, noise-free, weight-compensated wrench (force N, torque N m)."""
+        raw = self._read_raw()
+        return raw[:3], raw[3:]
+
+    def warnings(self) -> int:
+        """Total MuJoCo warnings raised since reset."""
+        return int(sum(w.number for w in self.data.warning))
+
+    # -- internals ------------------------------------------------------------------------
+    def _read_raw(self) -> np.ndarray:
+        """Environment's wrench on the tip in the sensor frame, the tip's weight removed."""
+        d = self.data
+        sd = d.sensordata
+        rot = d.site_xmat[self._site].reshape(3, 3)
+        weight = self._tip_mass * self.model.opt.gravity
+        r_com = d.xipos[self._tip_body] - d.site_xpos[self._site]
+        raw = self._raw
+        raw[:3] = -sd[self._force_sel] - rot.T @ weight
+        raw[3:] = -sd[self._torque_sel] - rot.T @ np.cross(r_com, weight)
+        return raw
+
+    def _frame(self) -> FingerFrame:
+        p = self.sensor_params
+        noise = self._rng.standard_normal(6)
+        force = self._filtered[:3] + p.force_noise_sd_n * noise[:3]
+        torque = self._filtered[3:] + p.torque_noise_sd_n_m * noise[3:]
+        if p.force_resolution_n > 0:
+            force = np.round(force / p.force_resolution_n) * p.force_resolution_n
+        if p.torque_resolution_n_m > 0:
+            torque = np.round(torque / p.torque_resolution_n_m) * p.torque_resolution_n_m
+        sd = self.data.sensordata
+        return FingerFrame(time_s=float(self.data.time), force_n=force, torque_n_m=torque,
+                           joint_pos_rad=sd[self._jpos_index].copy(),
+                           joint_vel_rad_s=sd[self._jvel_index].copy())
+
+    def _plan_stage(self) -> None:
+        rng = self._rng
+        if self.stage_mode == "random":
+            # (start time, duration, displacement) of each move of the linear guide.
+            moves, t, x = [], 0.0, 0.0
+            while t < 600.0:
+                t += rng.uniform(0.5, 2.0)
+                dx = rng.uniform(2e-3, 4e-3) * rng.choice((-1.0, 1.0))
+                if abs(x + dx) > 10e-3:
+                    dx = -dx
+                duration = rng.uniform(0.2, 0.5)
+                moves.append((t, duration, dx))
+                x += dx
+                t += duration
+            self._moves = np.array(moves)
+        elif self.stage_mode == "handheld":
+            amp = rng.uniform(1e-3, 3e-3, 2)  # peak drift per axis (y, z)
+            split = rng.uniform(0.3, 0.7, 2)
+            self._drift = [(amp[i] * split[i], rng.uniform(0.1, 0.6), amp[i] * (1 - split[i]),
+                            rng.uniform(0.1, 0.6), rng.choice((-1.0, 1.0))) for i in range(2)]
+            self._tremor = [(rng.uniform(0.05e-3, 0.15e-3), rng.uniform(8.0, 12.0),
+                             rng.uniform(0, 2 * math.pi)) for _ in range(2)]
+
+    def _stage_target(self, t: float) -> np.ndarray:
+        target = self._stage_home.copy()
+        if self.stage_mode == "random":
+            start, duration, dx = self._moves.T
+            progress = np.clip((t - start) / duration, 0.0, 1.0)
+            target[0] += float(np.dot(progress, dx))
+        elif self.stage_mode == "handheld":
+            ramp = 1.0 - math.exp(-t / 0.2)
+            for axis in range(2):
+                a1, f1, a2, f2, sign = self._drift[axis]
+                drift = 0.5 * (a1 * (1 - math.cos(2 * math.pi * f1 * t))
+                               + a2 * (1 - math.cos(2 * math.pi * f2 * t)))
+                ta, tf, tp = self._tremor[axis]
+                tremor = ramp * ta * (math.sin(2 * math.pi * tf * t + tp) - math.sin(tp) * math.exp(-t / 0.2))
+                target[1 + axis] += float(np.clip(sign * drift + tremor, -4.5e-3, 4.5e-3))
+        return target

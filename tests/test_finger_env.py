@@ -1,0 +1,180 @@
+"""FingerExplore-v0: env checkers, determinism, documented spaces, errors, rendering, stability."""
+
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hapticsim  # noqa: F401  (registers the envs)
+from hapticsim.envs.finger_explore import FingerExploreEnv
+from hapticsim.sim.finger_plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant
+
+FAST = dict(max_steps=50)
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = gym.make("hapticsim/FingerExplore-v0", object="smooth_plate", **FAST)
+    yield env
+    env.close()
+
+
+def test_gymnasium_env_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    env = FingerExploreEnv(object="sponge", **FAST)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+def test_stable_baselines3_env_checker():
+    from stable_baselines3.common.env_checker import check_env
+
+    env = FingerExploreEnv(object="bulb", stage="handheld", **FAST)
+    check_env(env, warn=True)
+    env.close()
+
+
+def rollout(env, seed, steps=40):
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    rng = np.random.default_rng(123)
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        trace.append(np.append(obs, reward))
+        if terminated or truncated:
+            break
+    return np.concatenate(trace)
+
+
+@pytest.mark.parametrize("stage", ["fixed", "random", "handheld"])
+def test_same_seed_same_trajectory_bit_for_bit(stage):
+    env = FingerExploreEnv(stage=stage, **FAST)
+    a = rollout(env, seed=7)
+    b = rollout(env, seed=7)
+    c = rollout(env, seed=8)
+    env.close()
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_reset_starts_in_contact_and_reward_is_sum_of_terms(env):
+    obs, info = env.reset(seed=1)
+    assert info["in_contact"] and obs[0] > 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(np.array([0.5, -0.8]))
+        assert reward == pytest.approx(info["reward_force"] + info["reward_leave"])
+        assert info["reward_force"] == pytest.approx(-abs(obs[2]), abs=1e-5)
+        assert obs[2] == pytest.approx(obs[0] - 0.5, abs=1e-5)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated
+
+
+def test_stage_modes_move_the_object():
+    for stage, axes in (("fixed", []), ("random", [0]), ("handheld", [1, 2])):
+        plant = FingerMujocoPlant("smooth_plate", stage_mode=stage)
+        plant.reset(seed=3)
+        peak = np.zeros(3)
+        for _ in range(300):  # 3 s
+            frame = plant.step()
+            peak = np.maximum(peak, np.abs(plant.truth().stage_pos_m))
+        assert isinstance(frame, FingerFrame)
+        for axis in range(3):
+            if axis in axes:
+                assert 0.5e-3 < peak[axis] < 5e-3, (stage, peak)
+            else:
+                assert peak[axis] < 2e-4, (stage, peak)
+
+
+def test_frame_is_frozen_and_quantised():
+    plant = FingerMujocoPlant("smooth_plate")
+    frame = plant.reset(seed=0, keyframe="touch")
+    with pytest.raises(AttributeError):
+        frame.time_s = 1.0
+    counts = frame.force_n * 160.0
+    assert np.allclose(counts, np.round(counts), atol=1e-9)
+
+
+def _doc_table(doc, heading):
+    section = doc.split(heading, 1)[1].split("##", 1)[0]
+    return re.findall(r"^\s*\| (\d+) \| [^|]+\| ([-\d.]+) \| ([-\d.]+) \|", section, re.M)
+
+
+def test_docstring_tables_match_spaces():
+    doc = FingerExploreEnv.__doc__
+    env = FingerExploreEnv(**FAST)
+    obs_rows = _doc_table(doc, "## Observation Space")
+    assert len(obs_rows) == env.observation_space.shape[0]
+    for index, low, high in obs_rows:
+        assert env.observation_space.low[int(index)] == np.float32(low)
+        assert env.observation_space.high[int(index)] == np.float32(high)
+    act_rows = _doc_table(doc, "## Action Space")
+    assert len(act_rows) == env.action_space.shape[0]
+    for index, low, high in act_rows:
+        assert env.action_space.low[int(index)] == np.float32(low)
+        assert env.action_space.high[int(index)] == np.float32(high)
+    # the documented maps: K = a, S_v = 0.05 + (a + 1) / 2 * 0.95 mm
+    assert env.action_to_physical(np.array([-1.0, -1.0])) == pytest.approx((-1.0, 0.05))
+    assert env.action_to_physical(np.array([1.0, 1.0])) == pytest.approx((1.0, 1.0))
+    env.close()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(object="banana"), "valid: " + ", ".join(FINGER_OBJECTS)),
+    (dict(target_force=2.0), "target_force <= 1.1"),
+    (dict(target_force=0.0), "valid: 0 < target_force"),
+    (dict(target_force=float("nan")), "valid: 0 < target_force"),
+    (dict(stage="shaky"), "valid: fixed, random, handheld"),
+    (dict(render_mode="human"), "valid: None, 'rgb_array'"),
+    (dict(max_steps=0), "max_steps"),
+])
+def test_bad_arguments_name_the_valid_choices(kwargs, match):
+    with pytest.raises(ValueError, match=re.escape(match)):
+        FingerExploreEnv(**kwargs)
+
+
+def test_nan_action_is_rejected(env):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.full(env.action_space.shape, np.nan))
+
+
+def test_rgb_array_render_headless():
+    env = FingerExploreEnv(render_mode="rgb_array", **FAST)
+    env.reset(seed=0)
+    image = env.render()
+    env.close()
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    assert image.std() > 5  # not a blank frame
+
+
+def _random_run(env, steps, seed=0):
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    episodes = 0
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
+        assert env.observation_space.contains(obs)
+        assert np.isfinite(reward)
+        if terminated or truncated:
+            episodes += 1
+            obs, _ = env.reset()
+    return episodes
+
+
+@pytest.mark.parametrize("obj, stage", [("smooth_plate", "random"), ("concave_pattern", "handheld")])
+def test_2000_random_steps_stable(obj, stage):
+    env = FingerExploreEnv(object=obj, stage=stage)
+    episodes = _random_run(env, 2000)
+    assert episodes >= 1
+    assert env.plant.warnings() == 0
+    env.close()
+
+
+@pytest.mark.slow
+def test_1e5_random_steps_stable():
+    env = FingerExploreEnv(object="spring", stage="handheld")
+    _random_run(env, 100_000, seed=5)
+    env.close()
