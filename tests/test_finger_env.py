@@ -176,5 +176,6 @@ def test_2000_random_steps_stable(obj, stage):
 @pytest.mark.slow
 def test_1e5_random_steps_stable():
     env = FingerExploreEnv(object="spring", stage="handheld")
-    _random_run(env, 100_000, seed=5)
+    assert _random_run(env, 100_000, seed=5) >= 1
+    assert env.plant.warnings() == 0
     env.close()

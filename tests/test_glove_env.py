@@ -128,17 +128,17 @@ def _random_steps(n):
         assert np.all(np.isfinite(obs)) and np.isfinite(reward)
         if truncated:
             env.reset()
-    assert env.plant.warnings() == 0
     assert np.all(np.abs(env.plant.true_mcp_rad()) < 2.0)
+    return env.plant.warnings()
 
 
 def test_2000_random_steps_are_stable():
-    _random_steps(2000)
+    assert _random_steps(2000) == 0
 
 
 @pytest.mark.slow
 def test_1e5_random_steps_are_stable():
-    _random_steps(100_000)
+    assert _random_steps(100_000) == 0
 
 
 def test_plant_frame_and_potentiometer_noise():
