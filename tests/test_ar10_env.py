@@ -8,6 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from env_battery import rollout as shared_rollout
+
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.envs.ar10_tripod import Ar10TripodEnv
 
@@ -37,16 +39,9 @@ def test_stable_baselines3_env_checker():
     env.close()
 
 
-def rollout(env, seed, steps=30):
-    obs, _ = env.reset(seed=seed)
-    trace = [obs]
-    rng = np.random.default_rng(123)
-    for _ in range(steps):
-        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
-        trace.append(np.append(obs, reward))
-        if terminated or truncated:
-            break
-    return np.concatenate(trace)
+
+def rollout(env, seed):
+    return shared_rollout(env, seed, steps=30, action_seed=123)
 
 
 def test_same_seed_same_trajectory_bit_for_bit(env):

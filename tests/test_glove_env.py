@@ -6,6 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from env_battery import rollout as shared_rollout
+
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
 from hapticsim.envs.rml_glove import RmlGloveEnv
@@ -35,14 +37,9 @@ def test_make_by_id():
     env.close()
 
 
-def rollout(env, seed, steps=20):
-    obs, _ = env.reset(seed=seed)
-    trace = [obs]
-    rng = np.random.default_rng(5)
-    for _ in range(steps):
-        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 5))
-        trace.append(np.append(obs, reward))
-    return np.concatenate(trace)
+
+def rollout(env, seed):
+    return shared_rollout(env, seed, steps=20, action_seed=5)
 
 
 def test_same_seed_same_trajectory_bit_for_bit():

@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+from hapticsim.sim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 
 ROLES = ("force_controller", "person")
@@ -148,15 +149,10 @@ class Ar10TripodEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        import mujoco
-
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.task.plant.model, *self._size)
-            self._camera = mujoco.MjvCamera()
-            self._camera.lookat[:] = self.task.plant.truth().object_pos_m
-            self._camera.distance, self._camera.azimuth, self._camera.elevation = 0.35, 135.0, -25.0
-        self._renderer.update_scene(self.task.plant.data, camera=self._camera)
-        return self._renderer.render()
+            self._renderer = OffscreenCamera(self.task.plant.model, *self._size, distance=0.35,
+                                             azimuth=135.0, elevation=-25.0)
+        return self._renderer.render(self.task.plant.data, self.task.plant.truth().object_pos_m)
 
     def close(self):
         if self._renderer is not None:

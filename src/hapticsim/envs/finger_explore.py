@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.controllers.exploration import contact_detected, next_position, normal_angle_rad
+from hapticsim.sim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 from hapticsim.sensing.finger_kinematics import FingerGeometry, forward_kinematics, inverse_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor
@@ -256,15 +257,10 @@ class FingerExploreEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        import mujoco
-
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.plant.model, *self._size)
-            self._camera = mujoco.MjvCamera()
-            self._camera.lookat[:] = (0.05, 0.0, 0.07)
-            self._camera.distance, self._camera.azimuth, self._camera.elevation = 0.25, 90.0, -15.0
-        self._renderer.update_scene(self.plant.data, camera=self._camera)
-        return self._renderer.render()
+            self._renderer = OffscreenCamera(self.plant.model, *self._size, distance=0.25,
+                                             azimuth=90.0, elevation=-15.0)
+        return self._renderer.render(self.plant.data, np.array([0.05, 0.0, 0.07]))
 
     def close(self):
         if self._renderer is not None:

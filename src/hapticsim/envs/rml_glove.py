@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.errors import ConfigError
+from hapticsim.sim.mujoco_io import OffscreenCamera
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer, WearerParams
 from hapticsim.prediction.dataset import minimum_jerk
 from hapticsim.prediction.pca import fit_pca
@@ -206,15 +207,10 @@ class RmlGloveEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        import mujoco
-
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.plant.model, *self._size)
-            self._camera = mujoco.MjvCamera()
-            self._camera.lookat[:] = self.plant.palm_pos_m() + np.array([0.06, 0.0, 0.0])
-            self._camera.distance, self._camera.azimuth, self._camera.elevation = 0.4, 150.0, -25.0
-        self._renderer.update_scene(self.plant.data, camera=self._camera)
-        return self._renderer.render()
+            self._renderer = OffscreenCamera(self.plant.model, *self._size, distance=0.4,
+                                             azimuth=150.0, elevation=-25.0)
+        return self._renderer.render(self.plant.data, self.plant.palm_pos_m() + np.array([0.06, 0.0, 0.0]))
 
     def close(self):
         if self._renderer is not None:

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
+from hapticsim.sim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 from hapticsim.plant import TRIPOD_FINGERS, HandCommand, SensorFrame
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
@@ -53,13 +54,6 @@ def _as_slice(index: np.ndarray) -> slice | np.ndarray:
     return flat
 
 
-def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
-    sensor_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-    if sensor_id < 0:
-        names = [model.sensor(i).name for i in range(model.nsensor)]
-        raise ValueError(f"sensor {name!r} not in the model; available: {names}")
-    start = model.sensor_adr[sensor_id]
-    return slice(start, start + model.sensor_dim[sensor_id])
 
 
 class Ar10MujocoPlant:
@@ -90,10 +84,10 @@ class Ar10MujocoPlant:
         self.control_dt_s = control_dt_s
         self.sensor_params = sensor or ForceSensorParams()
 
-        self._force_slices = [_sensor_slice(m, f"{f}_tip_force") for f in TRIPOD_FINGERS]
-        self._contact_slices = [_sensor_slice(m, f"{f}_tip_contact") for f in TRIPOD_FINGERS]
-        self._joint_index = np.concatenate([np.arange(_sensor_slice(m, f"{j}_pos").start,
-                                                      _sensor_slice(m, f"{j}_pos").stop)
+        self._force_slices = [sensor_slice(m, f"{f}_tip_force") for f in TRIPOD_FINGERS]
+        self._contact_slices = [sensor_slice(m, f"{f}_tip_contact") for f in TRIPOD_FINGERS]
+        self._joint_index = np.concatenate([np.arange(sensor_slice(m, f"{j}_pos").start,
+                                                      sensor_slice(m, f"{j}_pos").stop)
                                             for j in AR10_JOINTS])
         self._force_index = np.array([np.arange(s.start, s.stop) for s in self._force_slices])
         self._contact_index = np.array([np.arange(s.start, s.start + 3) for s in self._contact_slices])

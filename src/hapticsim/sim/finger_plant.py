@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
+from hapticsim.sim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 
 __all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "FingerFrame", "FingerTruth",
@@ -100,13 +101,6 @@ class FingerTruth:
     stage_pos_m: np.ndarray  # (3,) stage_x, stage_y, stage_z
 
 
-def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
-    sensor_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-    if sensor_id < 0:
-        names = [model.sensor(i).name for i in range(model.nsensor)]
-        raise ValueError(f"sensor {name!r} not in the model; available: {names}")
-    start = int(model.sensor_adr[sensor_id])
-    return slice(start, start + int(model.sensor_dim[sensor_id]))
 
 
 class FingerMujocoPlant:
@@ -139,11 +133,11 @@ class FingerMujocoPlant:
                               f"model timestep {m.opt.timestep}")
         self.substeps = int(round(substeps))
         self.control_dt_s = float(control_dt_s)
-        self._force_sel = _sensor_slice(m, "finger_tip_force")
-        self._torque_sel = _sensor_slice(m, "finger_tip_torque")
-        self._contact_sel = _sensor_slice(m, "finger_tip_contact")
-        self._jpos_index = np.array([_sensor_slice(m, f"finger_j{i}_pos").start for i in (1, 2)])
-        self._jvel_index = np.array([_sensor_slice(m, f"finger_j{i}_vel").start for i in (1, 2)])
+        self._force_sel = sensor_slice(m, "finger_tip_force")
+        self._torque_sel = sensor_slice(m, "finger_tip_torque")
+        self._contact_sel = sensor_slice(m, "finger_tip_contact")
+        self._jpos_index = np.array([sensor_slice(m, f"finger_j{i}_pos").start for i in (1, 2)])
+        self._jvel_index = np.array([sensor_slice(m, f"finger_j{i}_vel").start for i in (1, 2)])
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "finger_tip_ft")
         self._tip_body = int(m.site_bodyid[self._site])
         self._tip_mass = float(m.body_subtreemass[self._tip_body])

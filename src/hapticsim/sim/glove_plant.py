@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
+from hapticsim.sim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 
 #: Digit order of every per-digit array (actuator order of the MJCF).
@@ -56,12 +57,9 @@ class GloveFrame:
             object.__setattr__(self, name, array)
 
 
+
 def _sensor_index(model: mujoco.MjModel, name: str) -> int:
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-    if sid < 0:
-        names = [model.sensor(i).name for i in range(model.nsensor)]
-        raise ValueError(f"sensor {name!r} not in the model; available: {names}")
-    return int(model.sensor_adr[sid])
+    return sensor_slice(model, name).start
 
 
 class GloveMujocoPlant:
