@@ -18,87 +18,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-try:
-    from hapticsim.assets import asset_path
+from hapticsim.assets import asset_path
+from hapticsim.sim.finger_fidelity import calibrate_depth, load, press, slide, static_force
 
-    ASSETS = asset_path("finger2dof_mjcf")
-except ImportError:  # a checkout without an install
-    ASSETS = Path(__file__).resolve().parents[1] / "src" / "hapticsim" / "assets" / "finger2dof_mjcf"
-
-SETTLE_S = 0.6
-SLIDE_S = 2.0
-WINDOW_S = 1.5
-
-
-def load(obj: str = "smooth_plate", default_contacts: bool = False) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    model = mujoco.MjModel.from_xml_path(str(ASSETS / f"scene_{obj}.xml"))
-    if default_contacts:
-        model.geom_solimp[:] = [0.9, 0.95, 0.001, 0.5, 2.0]
-        model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-        model.opt.impratio = 1.0
-    return model, mujoco.MjData(model)
-
-
-def contact_adr(model: mujoco.MjModel) -> int:
-    return int(model.sensor("finger_tip_contact").adr[0])
-
-
-def press(model, data, depth_rad: float, settle_s: float = SETTLE_S) -> None:
-    """Reset to `touch` and command joint 1 depth_rad below it; step settle_s."""
-    mujoco.mj_resetDataKeyframe(model, data, model.key("touch").id)
-    data.ctrl[0] -= depth_rad
-    mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
-
-
-def static_force(model, data, depth_rad: float) -> float:
-    press(model, data, depth_rad)
-    a = contact_adr(model)
-    return -float(data.sensordata[a + 3])  # netforce: force on the object (see README)
-
-
-def calibrate_depth(model, data, target_n: float) -> float:
-    """Depth [rad] of joint 1 giving target_n static normal force (secant on a few presses)."""
-    lo, hi = 0.0, 0.15
-    f_hi = static_force(model, data, hi)
-    if f_hi < target_n:
-        raise ValueError(f"cannot reach {target_n} N (max {f_hi:.3f} N)")
-    for _ in range(20):
-        mid = 0.5 * (lo + hi)
-        if static_force(model, data, mid) < target_n:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def slide(model, data, depth_rad: float, speed_mm_s: float, slide_s: float = SLIDE_S,
-          window_s: float = WINDOW_S) -> dict[str, float]:
-    """Press at depth_rad, slide the stage at speed_mm_s; force statistics over the window."""
-    press(model, data, depth_rad)
-    a = contact_adr(model)
-    dt = model.opt.timestep
-    n = int(round(slide_s / dt))
-    keep = int(round(window_s / dt))
-    fz = np.empty(n)
-    found = np.empty(n)  # number of tip-object contacts
-    x0 = data.ctrl[2]
-    for k in range(n):
-        data.ctrl[2] = x0 + speed_mm_s * 1e-3 * (k + 1) * dt
-        mujoco.mj_step(model, data)
-        found[k] = data.sensordata[a]
-        fz[k] = -data.sensordata[a + 3]
-    w = fz[-keep:]
-    t = np.arange(keep) * dt
-    trend = np.polyval(np.polyfit(t, w, 1), t)
-    return {"mean": float(w.mean()), "sd": float(w.std()), "sd_detrended": float((w - trend).std()),
-            "lost": float(np.mean(found[-keep:] == 0)), "min": float(w.min()), "max": float(w.max()),
-            "nan": bool(not np.all(np.isfinite(fz)))}
-
+ASSETS = asset_path("finger2dof_mjcf")
 
 def step_rate(obj: str, seconds: float = 1.0, depth_rad: float = 0.02) -> float:
     """Raw mj_step(m, d, nstep=...) rate [steps/s] while pressed and sliding at 10 mm/s."""

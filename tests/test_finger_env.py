@@ -10,7 +10,7 @@ from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.envs.finger_explore import FingerExploreEnv
-from hapticsim.sim.finger_plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant
+from hapticsim.sim.finger_plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant, FtSensorParams
 
 FAST = dict(max_steps=50)
 
@@ -84,12 +84,22 @@ def test_stage_modes_move_the_object():
 
 
 def test_frame_is_frozen_and_quantised():
-    plant = FingerMujocoPlant("smooth_plate")
+    """One DAQ sample per period is on the Nano17 grid; 72 averaged resolve below a count."""
+    plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=1))
     frame = plant.reset(seed=0, keyframe="touch")
     with pytest.raises(AttributeError):
         frame.time_s = 1.0
     counts = frame.force_n * 160.0
     assert np.allclose(counts, np.round(counts), atol=1e-9)
+    readings = {}
+    for n in (1, 72):
+        plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=n))
+        plant.reset(seed=0, keyframe="touch")
+        readings[n] = np.array([plant.step().force_n - plant.true_wrench()[0] for _ in range(200)])
+    # averaging 72 dithered samples cuts the per-period error SD several-fold
+    assert readings[72].std(axis=0).max() < 0.4 * readings[1].std(axis=0).max()
+    counts = readings[72][:, 2] * 160.0
+    assert not np.allclose(counts, np.round(counts), atol=1e-6)
 
 
 def _doc_table(doc, heading):
@@ -110,9 +120,10 @@ def test_docstring_tables_match_spaces():
     for index, low, high in act_rows:
         assert env.action_space.low[int(index)] == np.float32(low)
         assert env.action_space.high[int(index)] == np.float32(high)
-    # the documented maps: K = a, S_v = 0.05 + (a + 1) / 2 * 0.95 mm
+    # the documented maps: K = a, S_v = 0.05 + (a + 1) / 2 * 1.45 mm
     assert env.action_to_physical(np.array([-1.0, -1.0])) == pytest.approx((-1.0, 0.05))
-    assert env.action_to_physical(np.array([1.0, 1.0])) == pytest.approx((1.0, 1.0))
+    assert env.action_to_physical(np.array([1.0, 1.0])) == pytest.approx((1.0, 1.5))
+    assert env.action_to_physical(np.array([0.5, 0.0])) == pytest.approx((0.5, 0.775))
     env.close()
 
 

@@ -11,7 +11,7 @@ import importlib
 from typing import Any
 
 #: bench system name -> module exposing BENCH. Only systems that exist are listed.
-SYSTEMS: dict[str, str] = {"ar10": "hapticsim.bench.ar10"}
+SYSTEMS: dict[str, str] = {"ar10": "hapticsim.bench.ar10", "finger": "hapticsim.bench.finger"}
 
 
 def load_system(name: str) -> Any:

@@ -62,6 +62,7 @@ __all__ = [
     "ExplorationController",
     "ExplorationMetrics",
     "rising_end_index",
+    "trailing_mean",
     "exploration_metrics",
 ]
 
@@ -524,17 +525,33 @@ def rising_end_index(
     return int(inside[0]) if inside.size else None
 
 
+def trailing_mean(x: np.ndarray, window: int) -> np.ndarray:
+    """Causal moving average: each sample is the mean of the last `window` (fewer at the start)."""
+    x = np.asarray(x, dtype=np.float64)
+    if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+        raise ValueError(f"window must be an int >= 1, got {window!r}")
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    i = np.arange(1, x.size + 1)
+    lo = np.maximum(i - window, 0)
+    return (c[i] - c[lo]) / (i - lo)
+
+
 def exploration_metrics(
     normal_force_n: np.ndarray,
     target_force_n: float,
     velocity_mm_per_s: np.ndarray | None = None,
     settle_band_n: float = 0.05,
+    smooth_window: int = 1,
 ) -> ExplorationMetrics:
     """Algorithm 2's mu_f, sigma_f, MSE (and mu_v, sigma_v), rising period excluded.
 
-    SDs are population SDs (ddof = 0), MSE = mean((F - F_d)^2) as in Algorithm 2. A run
-    whose force never reaches the band keeps all its samples, so that Algorithm 3 still
-    sees how far off it was.
+    Algorithm 2 (line 14) smooths the stored force and velocity vectors "to get rid of the
+    erroneous data" before the statistics, without naming the filter: `smooth_window`
+    > 1 applies a trailing moving average of that many samples (the 10-point filter of
+    Algorithm 1 is the natural reading; 1 = no smoothing) to the samples after the rising
+    period. SDs are population SDs (ddof = 0), MSE = mean((F - F_d)^2) as in Algorithm 2.
+    A run whose force never reaches the band keeps all its samples, so that Algorithm 3
+    still sees how far off it was.
     """
     f = np.asarray(normal_force_n, dtype=np.float64)
     if f.ndim != 1 or f.size == 0:
@@ -542,14 +559,15 @@ def exploration_metrics(
     start = rising_end_index(f, target_force_n, settle_band_n)
     settled = start is not None
     start = start or 0
-    used = f[start:]
+    used = trailing_mean(f[start:], smooth_window)
     if velocity_mm_per_s is not None:
         v = np.asarray(velocity_mm_per_s, dtype=np.float64)
         if v.shape != f.shape:
             raise ValueError(
                 f"velocity_mm_per_s must match normal_force_n's shape {f.shape}, got {v.shape}"
             )
-        mean_v, sd_v = float(v[start:].mean()), float(v[start:].std())
+        v = trailing_mean(v[start:], smooth_window)
+        mean_v, sd_v = float(v.mean()), float(v.std())
     else:
         mean_v = sd_v = math.nan
     return ExplorationMetrics(

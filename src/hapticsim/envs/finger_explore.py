@@ -14,12 +14,13 @@ from hapticsim.sim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 from hapticsim.sensing.finger_kinematics import FingerGeometry, forward_kinematics, inverse_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor
-from hapticsim.sim.finger_plant import FINGER_OBJECTS, STAGE_MODES, FingerFrame, FingerMujocoPlant
+from hapticsim.sim.finger_plant import (FINGER_OBJECTS, STAGE_MODES, FingerFrame, FingerMujocoPlant,
+                                        JointServoParams)
 
 #: The most force the finger can push (exploration paper Sec. 4.1: "less than 1.1 N").
 MAX_TARGET_FORCE_N = 1.1
 K_MAX = 1.0  # |K| at action +-1: the FIS output universe [-1, 1] (Fig. 8), alpha_k = 1
-STEP_RANGE_MM = (0.05, 1.0)  # S_v at action -1 / +1 (Table 6 spans 0.15-0.95 mm)
+STEP_RANGE_MM = (0.05, 1.5)  # S_v at action -1 / +1 (Table 6 spans 0.15-0.95 mm open loop; v_d 10 mm/s needs more)
 
 
 class FingerExploreEnv(gym.Env):
@@ -35,10 +36,12 @@ class FingerExploreEnv(gym.Env):
     Eq. 7-8) and the step S_v (Sec. 3.5, Algorithm 1); the next position follows Table 2 /
     Eq. 12-14, P_next = P_now + S_v [cos alpha, sin alpha], with P_now from the forward
     kinematics (Eq. 2-6) at the measured joint angles, and the joints go there by inverse
-    kinematics (Algorithm 2, line 8). The joint servos are emulated Maxon position loops:
-    the MuJoCo servo's reference is the commanded angle plus an integral of the tracking
-    error (`servo_ki`, default 20 /s; ours), so that a step into a rigid surface builds
-    force instead of stalling in the servo's compliance. While out of contact the last
+    kinematics (Algorithm 2, line 8). The joint servos are emulated Maxon position loops
+    (`sim.finger_plant.JointServoParams`): a first-order lag of `servo_time_constant_s`
+    (0.095 s, identified from the open-loop rows of Table 6: the tip covers about a tenth
+    of each commanded step per period) plus an integral of the tracking error
+    (`servo_ki`, default 20 /s; ours), so that a step into a rigid surface builds force
+    instead of stalling in the servo's compliance. While out of contact the last
     contact point and normal angle are kept (F_N = F_T = 0), so K > 0 returns the finger
     to the surface. `stage` moves the object ("fixed", "random" 2-4 mm displacements of the
     Fig. 10 guide, or "handheld" 1-3 mm drift and tremor; Sec. 4.1).
@@ -49,7 +52,7 @@ class FingerExploreEnv(gym.Env):
     | index | meaning | min | max | maps to | unit |
     |---|---|---|---|---|---|
     | 0 | correcting coefficient K (Table 2) | -1 | 1 | K = a (K > 0 closes in, K < 0 leaves) | 1 |
-    | 1 | step size S_v (Eq. 14) | -1 | 1 | S_v = 0.05 + (a + 1) / 2 * 0.95 | mm |
+    | 1 | step size S_v (Eq. 14) | -1 | 1 | S_v = 0.05 + (a + 1) / 2 * 1.45 | mm |
 
     ## Observation Space
     `Box(float32, (8,))`, clipped to these bounds.
@@ -72,8 +75,9 @@ class FingerExploreEnv(gym.Env):
     (`reward_force`, `reward_leave`).
 
     ## Starting State
-    The finger starts from keyframe `hover` over the object, the stage shifted by a random
-    -5..5 mm along x (a random initial contact position, Sec. 4.1), and is lowered
+    The finger starts from keyframe `hover` over the object, the stage shifted along x by
+    a random -5..5 mm (a random initial contact position, Sec. 4.1) plus
+    `options["area_x_mm"]` (default 0: which area of the object to explore), and is lowered
     (joint 1 at 1 mrad per period) until contact is detected (abs(f) > 0.05 N, Sec. 3.1;
     Algorithm 2 line 4): every episode starts in contact.
 
@@ -88,7 +92,7 @@ class FingerExploreEnv(gym.Env):
     object (one of `sim.finger_plant.FINGER_OBJECTS`, default "smooth_plate"),
     target_force (F_d [N], 0 < F_d <= 1.1, default 0.5), stage ("fixed" | "random" |
     "handheld"), max_steps, workspace_x_mm, max_no_contact_s, leave_penalty, servo_ki,
-    render_mode (None | "rgb_array"), width, height.
+    servo_time_constant_s, render_mode (None | "rgb_array"), width, height.
 
     ## Version History
     v0: first version.
@@ -99,7 +103,8 @@ class FingerExploreEnv(gym.Env):
     def __init__(self, object: str = "smooth_plate", target_force: float = 0.5, stage: str = "fixed",
                  max_steps: int = 1000, workspace_x_mm: tuple[float, float] = (30.0, 100.0),
                  max_no_contact_s: float = 1.0, leave_penalty: float = 10.0, servo_ki: float = 20.0,
-                 render_mode: str | None = None, width: int = 320, height: int = 240) -> None:
+                 servo_time_constant_s: float = 0.095, render_mode: str | None = None,
+                 width: int = 320, height: int = 240) -> None:
         if object not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage not in STAGE_MODES:
@@ -116,7 +121,7 @@ class FingerExploreEnv(gym.Env):
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ConfigError(f"workspace_x_mm must be (low, high) with low < high, got {workspace_x_mm!r}")
         for name, value in (("max_no_contact_s", max_no_contact_s), ("leave_penalty", leave_penalty),
-                            ("servo_ki", servo_ki)):
+                            ("servo_ki", servo_ki), ("servo_time_constant_s", servo_time_constant_s)):
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name} must be >= 0, got {value!r}")
         self.object = object
@@ -126,10 +131,12 @@ class FingerExploreEnv(gym.Env):
         self.max_no_contact_s = float(max_no_contact_s)
         self.leave_penalty = float(leave_penalty)
         self.servo_ki = float(servo_ki)
+        self.servo_time_constant_s = float(servo_time_constant_s)
         self.render_mode = render_mode
         self._size = (height, width)
         self._renderer = None
-        self.plant = FingerMujocoPlant(object, control_dt_s=0.01, stage_mode=stage)
+        servo = JointServoParams(time_constant_s=self.servo_time_constant_s, integral_gain_per_s=self.servo_ki)
+        self.plant = FingerMujocoPlant(object, control_dt_s=0.01, stage_mode=stage, servo=servo)
         self.dt_s = self.plant.control_dt_s
         self.geometry = FingerGeometry()
         self.ics = IntrinsicContactSensor()
@@ -193,24 +200,20 @@ class FingerExploreEnv(gym.Env):
                 "true_contact_force_n": float(np.linalg.norm(truth.contact_force_world_n)),
                 "stage_pos_m": truth.stage_pos_m, **extra}
 
-    def _send(self, joint_cmd_rad: np.ndarray) -> None:
-        """Emulated position loop: MuJoCo servo reference = command + ki * integral(error)."""
-        error = joint_cmd_rad - self.frame.joint_pos_rad
-        self._servo_integral = np.clip(self._servo_integral + self.servo_ki * self.dt_s * error, -0.2, 0.2)
-        self._joint_cmd = joint_cmd_rad
-        self.plant.apply(joint_cmd_rad + self._servo_integral)
-
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is None:
             seed = int(self.np_random.integers(2**31))
         rng = np.random.default_rng(seed)
-        offset = float(rng.uniform(-5e-3, 5e-3))
+        area_mm = float((options or {}).get("area_x_mm", 0.0))
+        if not (math.isfinite(area_mm) and abs(area_mm) <= 30.0):
+            raise ConfigError(f"options['area_x_mm'] must be within -30..30 mm (the stage's travel), "
+                              f"got {area_mm!r}")
+        offset = area_mm * 1e-3 + float(rng.uniform(-5e-3, 5e-3))
         frame = self.plant.reset(seed=int(rng.integers(2**31)), keyframe="hover", stage_x_offset_m=offset)
         self.ics.reset()
         self.frame = frame
-        self._servo_integral = np.zeros(2)
         self._no_contact_s, self._position_mm, self._error = 0.0, None, None
         self.velocity_mm_per_s = 0.0
         self.contact_tip_mm = np.array([0.0, 9.5])  # the tip's bottom point in {E}
@@ -240,7 +243,8 @@ class FingerExploreEnv(gym.Env):
                                      near_rad=self.frame.joint_pos_rad)
         except ValueError:
             left, cmd = True, self._joint_cmd
-        self._send(cmd)
+        self._joint_cmd = cmd
+        self.plant.apply(cmd)
         self._sense(self.plant.step())
         self.steps += 1
         x = float(self._position_mm[0])

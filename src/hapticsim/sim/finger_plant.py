@@ -15,17 +15,38 @@ F/T model (Nano17-like, `FtSensorParams`), applied at the 500 Hz physics rate:
   3. white Gaussian noise, force SD 0.003 N and torque SD 1.5e-5 N m (ASSUMPTION: about
      half a count of the resolution below, typical of a Nano17 on a quiet DAQ; the paper
      gives no figure);
-  4. quantisation to the Nano17 SI-25-0.25 resolution: 1/160 N and 1/32 N mm.
+  4. quantisation to the Nano17 SI-25-0.25 resolution: 1/160 N and 1/32 N mm;
+  5. steps 3-4 per DAQ sample, `samples_per_period` of them averaged into each control
+     period's reading (default 72: the paper's DAQ updates at 7200 Hz, Sec. 2, and the
+     100 Hz loop reads it once per period; that the software averages the samples is
+     our ASSUMPTION). The noise dithers the quantiser, so the average resolves below one
+     count; with 1 sample the contact point that the ICS finds from a 0.4 N contact
+     jumps by about 0.15 mm between periods (the force counts are 1.6 % of it, times the
+     ~15 mm lever of the tip's end), with 72 by a few hundredths.
+
+Joint servos (`JointServoParams`), run at the 500 Hz physics rate: the Maxon position
+loops of Sec. 2 seen from the 100 Hz controller. Each physics step the MuJoCo servo's
+reference r moves toward the commanded angle with a first-order lag (`time_constant_s`),
+and an integral of the tracking error r - theta (`integral_gain_per_s`, clipped to
++-`integral_limit_rad`) is added, so that pushing into a rigid surface builds force
+instead of stalling in the servo's compliance. The lag is identified from the paper's own
+finger (Table 6, open loop): with S_v = 0.45 mm per 10 ms period the tip explored at
+4.4-4.7 mm/s, i.e. it covered about a tenth of each commanded increment per period; a
+first-order loop covers 1 - exp(-dt / tau) of it, which gives tau = 0.095 s. That one
+number is fitted; the other rows of Table 6 and all force results are then predictions.
 
 Stage modes (Sec. 4.1 and Fig. 10 of the exploration paper), all drawn from the rng seeded
 at `reset`:
   * "fixed": the stage holds still;
   * "random": the linear guide of Fig. 10: every 0.5-2 s a 2-4 mm displacement of
     `stage_x` (random sign, kept within +-10 mm), ramped over 0.2-0.5 s;
-  * "handheld": the object held by hand: slow drift of 1-3 mm peak on `stage_y` and
-    `stage_z` (two raised-cosine components of 0.1-0.6 Hz, starting from rest) plus a
-    0.05-0.15 mm physiological tremor at 8-12 Hz (ASSUMPTION: the paper says only that
-    "the object was moving slightly (1-3 mm)").
+  * "handheld": the object held by hand, on `stage_y` and `stage_z`: a slow drift that
+    moves it 1-3 mm (peak, per axis) over an exploration (two raised-cosine components
+    of 0.05-0.2 Hz, starting from rest: about one excursion per 5-10 s exploration, our
+    reading of "the object was moving slightly (1-3 mm) during the exploration", Sec.
+    4.1), plus postural tremor of 6-12 Hz whose peak acceleration is drawn from a
+    triangular 0.0015-0.035 g distribution with mode 0.01 g (FACTS-person-and-devices:
+    Lakie et al. 2015; Arch Neurol 1982), i.e. 0.003-0.24 mm of displacement, a/(2 pi f)^2.
 """
 
 from __future__ import annotations
@@ -40,7 +61,7 @@ from hapticsim.assets import asset_path
 from hapticsim.sim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 
-__all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "FingerFrame", "FingerTruth",
+__all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "JointServoParams", "FingerFrame", "FingerTruth",
            "FingerMujocoPlant"]
 
 #: Objects of the finger scenes (Fig. 9 of the exploration paper), one scene file each.
@@ -62,8 +83,12 @@ class FtSensorParams:
     force_noise_sd_n: float = 0.003
     torque_noise_sd_n_m: float = 1.5e-5
     cutoff_hz: float | None = 50.0
+    samples_per_period: int = 72
 
     def __post_init__(self) -> None:
+        n = self.samples_per_period
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ConfigError(f"FtSensorParams.samples_per_period must be an int >= 1, got {n!r}")
         for name in ("force_resolution_n", "torque_resolution_n_m", "force_noise_sd_n",
                      "torque_noise_sd_n_m"):
             value = getattr(self, name)
@@ -71,6 +96,29 @@ class FtSensorParams:
                 raise ConfigError(f"FtSensorParams.{name} must be >= 0, got {value!r}")
         if self.cutoff_hz is not None and not (math.isfinite(self.cutoff_hz) and self.cutoff_hz > 0):
             raise ConfigError(f"FtSensorParams.cutoff_hz must be > 0 or None, got {self.cutoff_hz!r}")
+
+
+@dataclass(frozen=True)
+class JointServoParams:
+    """The joints' position loops as the 100 Hz controller sees them (module docstring).
+
+    Attributes:
+        time_constant_s: first-order lag of the reference (0.095 s, identified from
+            Table 6 of the exploration paper); 0 = no lag.
+        integral_gain_per_s: integral action on the tracking error [1/s] (ours).
+        integral_limit_rad: clip of the integral term [rad] (ours).
+    """
+
+    time_constant_s: float = 0.095
+    integral_gain_per_s: float = 20.0
+    integral_limit_rad: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("time_constant_s", "integral_gain_per_s", "integral_limit_rad"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"JointServoParams.{name} must be >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -112,10 +160,12 @@ class FingerMujocoPlant:
             2 ms model timestep.
         stage_mode: one of STAGE_MODES.
         sensor: the F/T sensor model.
+        servo: the joint position loops.
     """
 
     def __init__(self, object_name: str = "smooth_plate", control_dt_s: float = 0.01,
-                 stage_mode: str = "fixed", sensor: FtSensorParams | None = None) -> None:
+                 stage_mode: str = "fixed", sensor: FtSensorParams | None = None,
+                 servo: JointServoParams | None = None) -> None:
         if object_name not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object_name!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage_mode not in STAGE_MODES:
@@ -123,6 +173,7 @@ class FingerMujocoPlant:
         self.object_name = object_name
         self.stage_mode = stage_mode
         self.sensor_params = sensor or FtSensorParams()
+        self.servo_params = servo or JointServoParams()
         path = asset_path("finger2dof_mjcf", f"scene_{object_name}.xml")
         self.model = mujoco.MjModel.from_xml_path(str(path))
         self.data = mujoco.MjData(self.model)
@@ -141,10 +192,20 @@ class FingerMujocoPlant:
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "finger_tip_ft")
         self._tip_body = int(m.site_bodyid[self._site])
         self._tip_mass = float(m.body_subtreemass[self._tip_body])
+        self._weight_world = self._tip_mass * m.opt.gravity.copy()
+        d0 = mujoco.MjData(m)
+        mujoco.mj_forward(m, d0)
+        r = d0.site_xmat[self._site].reshape(3, 3).T @ (d0.xipos[self._tip_body] - d0.site_xpos[self._site])
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        self._weight_map = np.vstack([np.eye(3), skew])  # sensor-frame weight -> its wrench
         self._keys = {k: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, k) for k in KEYFRAMES}
         self.joint_low = m.actuator_ctrlrange[:2, 0].copy()
         self.joint_high = m.actuator_ctrlrange[:2, 1].copy()
         self._stage_qadr = np.array([m.jnt_qposadr[m.joint(f"stage_{a}").id] for a in "xyz"])
+        self._joint_qadr = np.array([m.jnt_qposadr[m.joint(f"finger_j{i}").id] for i in (1, 2)])
+        sp, h = self.servo_params, m.opt.timestep
+        self._lag = 1.0 if sp.time_constant_s == 0 else 1.0 - math.exp(-h / sp.time_constant_s)
+        self._ki_h = sp.integral_gain_per_s * h
         self._raw = np.zeros(6)
         self._filtered = np.zeros(6)
         cutoff = self.sensor_params.cutoff_hz
@@ -162,6 +223,9 @@ class FingerMujocoPlant:
         d.qpos[self._stage_qadr[0]] = stage_x_offset_m
         d.ctrl[2] = stage_x_offset_m
         mujoco.mj_forward(m, d)
+        self._target = d.ctrl[:2].copy()
+        self._reference = d.ctrl[:2].copy()
+        self._integral = np.zeros(2)
         self._rng = np.random.default_rng(seed)
         self._stage_home = np.array([stage_x_offset_m, 0.0, 0.0])
         self._plan_stage()
@@ -170,17 +234,27 @@ class FingerMujocoPlant:
         self._filtered[:] = raw
         return self._frame()
 
-    def apply(self, joint_ref_rad: np.ndarray) -> None:
-        """Servo references (theta_1, theta_2) [rad], clipped to the joint ranges."""
-        ref = np.asarray(joint_ref_rad, dtype=np.float64)
-        self.data.ctrl[:2] = np.clip(ref, self.joint_low, self.joint_high)
+    def apply(self, joint_cmd_rad: np.ndarray) -> None:
+        """Commanded joint angles (theta_1, theta_2) [rad], clipped to the joint ranges.
+
+        The servos go there through `JointServoParams` during the next `step`.
+        """
+        cmd = np.asarray(joint_cmd_rad, dtype=np.float64)
+        self._target = np.clip(cmd, self.joint_low, self.joint_high)
 
     def step(self) -> FingerFrame:
-        """One control period: stage update, `substeps` physics steps, DAQ filter, sample."""
+        """One control period: stage update, `substeps` physics steps (servo loop, DAQ filter), sample."""
         m, d = self.model, self.data
         d.ctrl[2:5] = self._stage_target(float(d.time) - self._t0)
         alpha, filtered = self._alpha, self._filtered
+        lag, ki_h, limit = self._lag, self._ki_h, self.servo_params.integral_limit_rad
+        target, reference, integral = self._target, self._reference, self._integral
         for _ in range(self.substeps):
+            reference += lag * (target - reference)
+            if ki_h:
+                integral += ki_h * (reference - d.qpos[self._joint_qadr])
+                np.clip(integral, -limit, limit, out=integral)
+            d.ctrl[:2] = np.clip(reference + integral, self.joint_low, self.joint_high)
             mujoco.mj_step(m, d)
             filtered += alpha * (self._read_raw() - filtered)
         if not all(map(math.isfinite, d.qpos.tolist())):
@@ -211,26 +285,32 @@ class FingerMujocoPlant:
 
     # -- internals ------------------------------------------------------------------------
     def _read_raw(self) -> np.ndarray:
-        """Environment's wrench on the tip in the sensor frame, the tip's weight removed."""
+        """Environment's wrench on the tip in the sensor frame, the tip's weight removed.
+
+        The weight's wrench in the sensor frame is [I; skew(r)] R^T m g, with r the tip's
+        centre of mass in the sensor frame (constant: both are fixed on the tip body).
+        """
         d = self.data
         sd = d.sensordata
         rot = d.site_xmat[self._site].reshape(3, 3)
-        weight = self._tip_mass * self.model.opt.gravity
-        r_com = d.xipos[self._tip_body] - d.site_xpos[self._site]
         raw = self._raw
-        raw[:3] = -sd[self._force_sel] - rot.T @ weight
-        raw[3:] = -sd[self._torque_sel] - rot.T @ np.cross(r_com, weight)
+        raw[:3] = sd[self._force_sel]
+        raw[3:] = sd[self._torque_sel]
+        raw += self._weight_map @ (self._weight_world @ rot)
+        np.negative(raw, out=raw)
         return raw
 
     def _frame(self) -> FingerFrame:
         p = self.sensor_params
-        noise = self._rng.standard_normal(6)
-        force = self._filtered[:3] + p.force_noise_sd_n * noise[:3]
-        torque = self._filtered[3:] + p.torque_noise_sd_n_m * noise[3:]
+        n = p.samples_per_period
+        noise = self._rng.standard_normal((n, 6))
+        force = self._filtered[:3] + p.force_noise_sd_n * noise[:, :3]
+        torque = self._filtered[3:] + p.torque_noise_sd_n_m * noise[:, 3:]
         if p.force_resolution_n > 0:
             force = np.round(force / p.force_resolution_n) * p.force_resolution_n
         if p.torque_resolution_n_m > 0:
             torque = np.round(torque / p.torque_resolution_n_m) * p.torque_resolution_n_m
+        force, torque = force.mean(axis=0), torque.mean(axis=0)
         sd = self.data.sensordata
         return FingerFrame(time_s=float(self.data.time), force_n=force, torque_n_m=torque,
                            joint_pos_rad=sd[self._jpos_index].copy(),
@@ -254,10 +334,13 @@ class FingerMujocoPlant:
         elif self.stage_mode == "handheld":
             amp = rng.uniform(1e-3, 3e-3, 2)  # peak drift per axis (y, z)
             split = rng.uniform(0.3, 0.7, 2)
-            self._drift = [(amp[i] * split[i], rng.uniform(0.1, 0.6), amp[i] * (1 - split[i]),
-                            rng.uniform(0.1, 0.6), rng.choice((-1.0, 1.0))) for i in range(2)]
-            self._tremor = [(rng.uniform(0.05e-3, 0.15e-3), rng.uniform(8.0, 12.0),
-                             rng.uniform(0, 2 * math.pi)) for _ in range(2)]
+            self._drift = [(amp[i] * split[i], rng.uniform(0.05, 0.2), amp[i] * (1 - split[i]),
+                            rng.uniform(0.05, 0.2), rng.choice((-1.0, 1.0))) for i in range(2)]
+            self._tremor = []
+            for _ in range(2):
+                freq = rng.uniform(6.0, 12.0)
+                accel = rng.triangular(0.0015, 0.01, 0.035) * 9.81  # peak [m/s^2]
+                self._tremor.append((accel / (2 * math.pi * freq) ** 2, freq, rng.uniform(0, 2 * math.pi)))
 
     def _stage_target(self, t: float) -> np.ndarray:
         target = self._stage_home.copy()

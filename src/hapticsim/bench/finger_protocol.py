@@ -1,0 +1,215 @@
+"""The exploration paper's experiment protocols on `FingerExplore-v0`: Algorithms 2 and 3.
+
+`explore` is one exploration of Algorithm 2: reset (random initial contact position,
+contact confirmed by the force threshold), then each 100 Hz period the force law (the
+Mamdani FIS of Sec. 3.4 or the PID baseline) gives K from the sensed normal force and the
+step source (fixed S_v, or the velocity PID of Algorithm 1) gives S_v; the env applies
+Table 2 and the inverse kinematics. The exploration ends when the finger has crossed the
+object (leaves the workspace or loses contact: "until the finger finished contacting the
+object", Sec. 4.1) or after `max_steps`. The normal force and velocity of every period
+are stored and Algorithm 2's statistics computed (`exploration_metrics`, rising period
+excluded, `smooth_window`-point smoothing of line 14).
+
+`adaptive_session` is Sec. 4.2: 9 explorations per setup (3 "arm angles" x 3) with S_v
+drawn from {0.35, 0.45, 0.55} mm, Algorithm 3 shifting the "close" output labels after
+each exploration (`adapt_params`). Platform-b turned the finger 0/30/60 deg with the UR3 to
+explore other areas of the object; our finger is planar and fixed, so each "angle" is a
+different area of the object along the sliding direction (`AREA_X_MM`, plus the env's
+random -5..5 mm start), an analogue we chose, not the paper's motion.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from hapticsim.controllers.exploration import (
+    FuzzyForceLaw,
+    OpenLoopStep,
+    PidForceLaw,
+    VelocityStepController,
+    exploration_metrics,
+)
+from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
+from hapticsim.controllers.pid import PidGains
+from hapticsim.errors import ConfigError
+
+__all__ = [
+    "AREA_X_MM",
+    "SESSION_STEPS_MM",
+    "ExplorationSetup",
+    "ExplorationRun",
+    "explore",
+    "adaptive_session",
+]
+
+#: Sec. 4.2: S_v drawn for each exploration from these [mm].
+SESSION_STEPS_MM = (0.35, 0.45, 0.55)
+#: Our stand-in for platform-b's 0/30/60 deg: the area explored, as a stage offset [mm].
+AREA_X_MM = (-8.0, 0.0, 8.0)
+FORCE_LAW_NAMES = ("fuzzy", "pid")
+
+
+@dataclass(frozen=True)
+class ExplorationSetup:
+    """One exploration's conditions.
+
+    Attributes:
+        object: a `FINGER_OBJECTS` name.
+        target_force_n: F_d [N].
+        stage: "fixed" | "random" | "handheld" (Sec. 4.1: the objects were held by hand).
+        force_law: "fuzzy" (Sec. 3.4) or "pid" (the baseline of Fig. 5).
+        step_mm: fixed S_v [mm] (open loop), used when `target_velocity_mm_per_s` is None.
+        target_velocity_mm_per_s: v_d of Algorithm 1, or None for open-loop S_v.
+        area_x_mm: which area of the object (stage offset, see the module docstring).
+        max_steps: the most periods (100 Hz) an exploration may last.
+        smooth_window: Algorithm 2 line 14's filter length (see `exploration_metrics`).
+    """
+
+    object: str = "smooth_plate"
+    target_force_n: float = 0.6
+    stage: str = "handheld"
+    force_law: str = "fuzzy"
+    step_mm: float = 0.45
+    target_velocity_mm_per_s: float | None = None
+    area_x_mm: float = 0.0
+    max_steps: int = 1000
+    smooth_window: int = 10
+
+    def __post_init__(self) -> None:
+        if self.force_law not in FORCE_LAW_NAMES:
+            raise ConfigError(f"unknown force law {self.force_law!r}; valid: {', '.join(FORCE_LAW_NAMES)}")
+        if not (math.isfinite(self.step_mm) and 0.05 <= self.step_mm <= 1.5):
+            raise ConfigError(f"S_v must be within 0.05..1.5 mm (the env's step range), got {self.step_mm!r}")
+        v = self.target_velocity_mm_per_s
+        if v is not None and not (math.isfinite(v) and 0.0 < v <= 20.0):
+            raise ConfigError(f"target velocity must be within 0..20 mm/s, got {v!r}")
+
+
+@dataclass
+class ExplorationRun:
+    """What one exploration returns: Algorithm 2's statistics and the stored vectors.
+
+    `metrics` holds mean_force_n, sd_force_n, mse_n2 (smoothed, rising excluded),
+    sd_force_raw_n (the same without smoothing), mean/sd velocity [mm/s], explored_mm
+    (net distance along X_O), duration_s, settled, steps, end ("left", "lost", "steps").
+    `signals` (if asked) are per-period arrays for Rerun.
+    """
+
+    metrics: dict[str, float]
+    time_s: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def _action(k: float, step_mm: float) -> np.ndarray:
+    from hapticsim.envs.finger_explore import K_MAX, STEP_RANGE_MM
+
+    lo, hi = STEP_RANGE_MM
+    s = float(np.clip(step_mm, lo, hi))
+    return np.array([np.clip(k / K_MAX, -1.0, 1.0), 2.0 * (s - lo) / (hi - lo) - 1.0])
+
+
+def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | None = None,
+            pid_gains: PidGains | None = None, want_signals: bool = False, env=None) -> ExplorationRun:
+    """One exploration of Algorithm 2 (see the module docstring); `env` may be reused."""
+    import gymnasium as gym
+
+    import hapticsim.envs  # noqa: F401  (registers the envs)
+
+    own_env = env is None
+    if own_env:
+        env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
+                       stage=setup.stage, max_steps=setup.max_steps).unwrapped
+    elif (env.object, env.target_force_n) != (setup.object, setup.target_force_n):
+        raise ValueError("the env passed to explore() was made for another object or target")
+    dt = env.dt_s
+    law = FuzzyForceLaw(fuzzy_params, dt_s=dt) if setup.force_law == "fuzzy" else PidForceLaw(pid_gains, dt_s=dt)
+    if setup.target_velocity_mm_per_s is None:
+        steps_src = OpenLoopStep(setup.step_mm)
+    else:
+        steps_src = VelocityStepController(setup.target_velocity_mm_per_s, dt_s=dt, min_step_mm=0.05,
+                                           max_step_mm=1.5)
+    obs, info = env.reset(seed=seed, options={"area_x_mm": setup.area_x_mm})
+    n = setup.max_steps
+    force, velocity, time_s = np.zeros(n), np.zeros(n), np.zeros(n)
+    sig = {"k": np.zeros(n), "step_mm": np.zeros(n), "true_force_n": np.zeros(n),
+           "contact_position_mm": np.zeros((n, 2)), "joint_rad": np.zeros((n, 2)),
+           "pose/object": np.zeros((n, 7))} if want_signals else None
+    end, steps = "steps", 0
+    x0 = float(info["contact_position_mm"][0])
+    t0 = float(info["time_s"])
+    for i in range(n):
+        f = float(obs[0])
+        k = law(f, setup.target_force_n)  # out of contact F_N = 0: the law closes in
+        step_mm = steps_src.update(info["contact_position_mm"], info["time_s"])
+        obs, _, terminated, truncated, info = env.step(_action(k, step_mm))
+        force[i], velocity[i], time_s[i] = obs[0], obs[7], info["time_s"] - t0
+        steps = i + 1
+        if sig is not None:
+            sig["k"][i], sig["step_mm"][i], sig["true_force_n"][i] = k, step_mm, info["true_contact_force_n"]
+            sig["contact_position_mm"][i] = info["contact_position_mm"]
+            sig["joint_rad"][i] = obs[5:7]
+            sig["pose/object"][i, :3] = info["stage_pos_m"]
+            sig["pose/object"][i, 3] = 1.0
+        if terminated:
+            end = "lost" if info["contact_lost"] else "left"
+            break
+        if truncated:
+            break
+    x1 = float(info["contact_position_mm"][0])
+    if own_env:
+        env.close()
+    sl = slice(0, steps)
+    m = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=setup.smooth_window)
+    raw = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=1)
+    duration = float(time_s[steps - 1]) if steps else 0.0
+    metrics = {"mean_force_n": m.mean_force_n, "sd_force_n": m.sd_force_n, "mse_n2": m.mse_n2,
+               "sd_force_raw_n": raw.sd_force_n, "mse_raw_n2": raw.mse_n2,
+               "mean_velocity_mm_s": m.mean_velocity_mm_per_s, "sd_velocity_mm_s": m.sd_velocity_mm_per_s,
+               "explored_mm": abs(x1 - x0), "duration_s": duration,
+               "net_velocity_mm_s": abs(x1 - x0) / duration if duration > 0 else 0.0,
+               "settled": float(m.settled), "rising_s": m.first_stable_index * dt, "steps": float(steps),
+               "left": float(end == "left"), "lost": float(end == "lost"),
+               "warnings": float(env.plant.warnings())}
+    signals = {}
+    if sig is not None:
+        signals = {"normal_force_n": force[sl], "target_force_n": np.full(steps, setup.target_force_n),
+                   "velocity_mm_s": velocity[sl], **{k: v[sl] for k, v in sig.items()}}
+    return ExplorationRun(metrics, time_s[sl], signals)
+
+
+def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, explorations: int = 9,
+                     fuzzy_params: MamdaniParams | None = None, want_signals: bool = False):
+    """Sec. 4.2's 9 explorations with Algorithm 3 between them (adapt=False: fixed FIS).
+
+    Returns (runs, params_used): the ExplorationRun of each exploration and the
+    MamdaniParams each one ran with. Exploration j uses area AREA_X_MM[j // 3] and S_v
+    drawn from SESSION_STEPS_MM by an rng seeded with `seed`.
+    """
+    import gymnasium as gym
+
+    import hapticsim.envs  # noqa: F401
+
+    if setup.force_law != "fuzzy":
+        raise ConfigError("Algorithm 3 adapts the fuzzy controller; use force_law='fuzzy'")
+    rng = np.random.default_rng(seed)
+    params = fuzzy_params or MamdaniParams()
+    env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
+                   stage=setup.stage, max_steps=setup.max_steps).unwrapped
+    runs, used = [], []
+    try:
+        for j in range(explorations):
+            per_area = max(1, explorations // len(AREA_X_MM))
+            area = AREA_X_MM[min(j // per_area, len(AREA_X_MM) - 1)]
+            this = replace(setup, step_mm=float(rng.choice(SESSION_STEPS_MM)), area_x_mm=area)
+            run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, env=env)
+            runs.append(run)
+            used.append(params)
+            if adapt:
+                m = run.metrics
+                params = adapt_params(params, setup.target_force_n, m["mean_force_n"], m["mse_n2"], m["sd_force_n"])
+    finally:
+        env.close()
+    return runs, used

@@ -1,0 +1,110 @@
+"""`hapticsim bench finger` and the protocols behind it (Algorithms 2 and 3 on the env)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hapticsim.bench.finger import path_velocity_mm_s, summarize_finger
+from hapticsim.bench.finger_protocol import ExplorationSetup, adaptive_session, explore
+from hapticsim.cli import main
+from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
+from hapticsim.errors import ConfigError
+from hapticsim.sim.finger_fidelity import calibrate_depth, load, slide
+
+
+def test_exploration_is_deterministic_per_seed_and_crosses_the_object():
+    setup = ExplorationSetup(object="smooth_plate", target_force_n=0.4, stage="handheld", max_steps=400)
+    a, b = explore(setup, seed=3), explore(setup, seed=3)
+    c = explore(setup, seed=4)
+    assert a.metrics == b.metrics
+    assert a.metrics != c.metrics
+    m = a.metrics
+    assert m["settled"] == 1.0 and m["lost"] == 0.0 and m["warnings"] == 0.0
+    assert 0.2 < m["mean_force_n"] < 0.6
+    assert m["explored_mm"] > 5.0  # it slides, it does not just press
+
+
+def test_servo_lag_gives_about_ten_s_v_per_second_and_scales_with_s_v():
+    """The one identified number (tau, Table 6 at S_v 0.45 mm) and the law it implies."""
+    speeds = {}
+    for step in (0.3, 0.9):
+        run = explore(ExplorationSetup(object="smooth_plate", target_force_n=0.4, stage="fixed", step_mm=step,
+                                       max_steps=300), seed=0, want_signals=True)
+        speeds[step] = path_velocity_mm_s(run.signals["contact_position_mm"], run.metrics["duration_s"])
+    assert 5.0 < speeds[0.3] / 0.3 < 12.0, speeds
+    assert 2.3 < speeds[0.9] / speeds[0.3] < 3.5, speeds  # close to linear (Fig. 17)
+
+
+def test_algorithm3_session_applies_the_shift_after_each_exploration():
+    setup = ExplorationSetup(object="bulb", target_force_n=0.6, stage="fixed", max_steps=250)
+    runs, used = adaptive_session(setup, seed=1, adapt=True, explorations=3)
+    fixed_runs, fixed_used = adaptive_session(setup, seed=1, adapt=False, explorations=3)
+    assert runs[0].metrics == fixed_runs[0].metrics  # same seed, same first exploration
+    assert all(p == MamdaniParams() for p in fixed_used)
+    for j in range(2):
+        m = runs[j].metrics
+        assert used[j + 1] == adapt_params(used[j], 0.6, m["mean_force_n"], m["mse_n2"], m["sd_force_n"])
+    with pytest.raises(ConfigError, match="fuzzy"):
+        adaptive_session(ExplorationSetup(force_law="pid"), seed=0)
+
+
+def test_sliding_fidelity_ours_is_quiet_and_mujoco_default_is_not():
+    sds = {}
+    for contacts in ("ours", "default"):
+        model, data = load("smooth_plate", default_contacts=contacts == "default")
+        depth = calibrate_depth(model, data, 0.2)
+        sds[contacts] = slide(model, data, depth, 10.0, slide_s=1.0, window_s=0.8)["sd"]
+    assert sds["ours"] < 0.01, sds
+    assert sds["default"] > 10 * sds["ours"], sds
+
+
+def test_path_velocity_ignores_jitter_that_a_per_period_sum_would_count():
+    t = np.arange(101) * 0.01
+    clean = np.c_[5.0 * t, np.zeros_like(t)]  # 5 mm/s along x
+    jitter = clean + np.random.default_rng(0).normal(0.0, 0.02, clean.shape)
+    per_period = np.hypot(*np.diff(jitter, axis=0).T).sum() / 1.0
+    assert path_velocity_mm_s(clean, 1.0) == pytest.approx(5.0)
+    assert abs(path_velocity_mm_s(jitter, 1.0) - 5.0) < 0.3
+    assert per_period > 5.5
+
+
+def test_bench_cli_small_run_prints_every_part_and_resumes(tmp_path, capsys):
+    out = tmp_path / "finger.jsonl"
+    argv = ["bench", "finger", "--parts", "table4,adaptive,fig5,table6", "--objects", "smooth_plate",
+            "--targets", "0.6", "--explorations", "2", "--table6-objects", "smooth_plate", "--table6-targets",
+            "0.4", "--table6-steps", "0.45", "--table6-velocities", "5", "--fig5-seeds", "1",
+            "--stage", "fixed", "--pid-grid", "2/2/0.01", "--max-steps", "200", "--jobs", "2",
+            "--no-progress", "--out", str(out)]
+    assert main(argv + ["--seeds", "1"]) == 0
+    text = capsys.readouterr().out
+    for heading in ("Table 4 layout", "Adaptive tuning", "Fig. 5", "Table 6 layout, open-loop",
+                    "Table 6 layout, velocity-pid", "Avg. (paper, 25 objects)", "0.076 / 0.0072"):
+        assert heading in text, heading
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert all(r["status"] == "ok" for r in records)
+    assert {r["case"]["part"] for r in records} == {"session", "fig5", "table6"}
+    assert len(records) == len({r["key"] for r in records})
+    # resume: nothing left to run, same summary
+    assert main(argv + ["--seeds", "1", "--resume"]) == 0
+    assert summarize_finger(records).split("\n")[0] in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--objects", "teapot"], "unknown object 'teapot'"),
+    (["--targets", "1.5"], "beyond what the finger can push"),
+    (["--parts", "table9"], "unknown part 'table9'"),
+    (["--stage", "wobbly"], "unknown stage 'wobbly'"),
+    (["--table6-steps", "3"], "step range"),
+    (["--pid-grid", "1/2"], "bad PID gain set"),
+])
+def test_bench_bad_options_give_one_line_and_exit_2(extra, message, capsys):
+    try:
+        code = main(["bench", "finger", *extra])
+    except SystemExit as exc:  # argparse-level errors exit from inside main
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
