@@ -92,6 +92,25 @@ def test_bench_cli_small_run_prints_every_part_and_resumes(tmp_path, capsys):
     assert summarize_finger(records).split("\n")[0] in capsys.readouterr().out
 
 
+def test_bench_rerun_records_force_contact_trajectory_and_object(tmp_path, capsys):
+    import subprocess
+
+    from conftest import rerun_cli
+
+    rrd = tmp_path / "finger.rrd"
+    argv = ["bench", "finger", "--parts", "fig5", "--pid-grid", "2/2/0.01", "--fig5-seeds", "1",
+            "--max-steps", "80", "--jobs", "1", "--no-progress", "--rerun", str(rrd)]
+    assert main(argv) == 0
+    assert "rerun recording" in capsys.readouterr().out
+    rerun = rerun_cli()
+    assert rerun is not None, "rerun-sdk installs the rerun CLI"
+    printed = subprocess.run([rerun, "rrd", "print", "-v", str(rrd)], capture_output=True, text=True)
+    assert printed.returncode == 0, printed.stderr
+    for entity in ("normal_force_n", "target_force_n", "contact_position_mm/x_O", "contact_tip_mm/z_E",
+                   "bodies/object", "k", "step_mm"):
+        assert entity in printed.stdout, entity
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--objects", "teapot"], "unknown object 'teapot'"),
     (["--targets", "1.5"], "beyond what the finger can push"),

@@ -135,8 +135,11 @@ def test_docstring_tables_match_spaces():
     (dict(stage="shaky"), "valid: fixed, random, handheld"),
     (dict(render_mode="human"), "valid: None, 'rgb_array'"),
     (dict(max_steps=0), "max_steps"),
+    (dict(normal_angle="tilted"), "valid: radial, surface"),
+    (dict(servo_time_constant_s=-1.0), "servo_time_constant_s must be >= 0"),
 ])
 def test_bad_arguments_name_the_valid_choices(kwargs, match):
+    """Bad constructor values raise one ValueError that names what is valid."""
     with pytest.raises(ValueError, match=re.escape(match)):
         FingerExploreEnv(**kwargs)
 
@@ -185,3 +188,19 @@ def test_1e5_random_steps_stable():
     assert _random_run(env, 100_000, seed=5) >= 1
     assert env.plant.warnings() == 0
     env.close()
+
+
+def test_surface_normal_removes_the_radial_angle_bias_on_a_plate():
+    """On a flat plate the surface normal points straight down (theta_N = -90 deg) in {O};
+    Table 2's radial angle is off by several degrees at the tip's end, where this finger
+    touches."""
+    angles = {}
+    for method in ("radial", "surface"):
+        env = FingerExploreEnv(object="smooth_plate", stage="fixed", normal_angle=method)
+        obs, _ = env.reset(seed=0)
+        for _ in range(60):
+            obs, *_ = env.step(np.array([0.3, -0.5]))
+        angles[method] = np.degrees(obs[4])
+        env.close()
+    assert abs(angles["surface"] + 90.0) < 2.5, angles
+    assert abs(angles["radial"] + 90.0) > 4.0, angles

@@ -88,7 +88,9 @@ PAPER_TABLE6_SUMMARY = "paper: delta-v average 0.48 mm/s, velocity SD average 2.
 FIDELITY_FORCES_N = (0.2, 0.5, 0.7)
 FIDELITY_SPEEDS_MM_S = (2.0, 10.0, 20.0)
 ADAPTIVE_TARGET_N = 0.6
-SIGNAL_LABELS = {"contact_position_mm": ("x_O", "y_O"), "joint_rad": ("theta_1", "theta_2")}
+#: Rerun signals: the contact point in {O} (the trajectory) and on the tip in {E}.
+SIGNAL_LABELS = {"contact_position_mm": ("x_O", "y_O"), "contact_tip_mm": ("y_E", "z_E"),
+                 "joint_rad": ("theta_1", "theta_2")}
 
 
 def _csv(kind):

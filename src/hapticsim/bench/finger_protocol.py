@@ -135,7 +135,7 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     n = setup.max_steps
     force, velocity, time_s = np.zeros(n), np.zeros(n), np.zeros(n)
     sig = {"k": np.zeros(n), "step_mm": np.zeros(n), "true_force_n": np.zeros(n),
-           "contact_position_mm": np.zeros((n, 2)), "joint_rad": np.zeros((n, 2)),
+           "contact_position_mm": np.zeros((n, 2)), "contact_tip_mm": np.zeros((n, 2)), "joint_rad": np.zeros((n, 2)),
            "pose/object": np.zeros((n, 7))} if want_signals else None
     end, steps = "steps", 0
     x0 = float(info["contact_position_mm"][0])
@@ -150,6 +150,7 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
         if sig is not None:
             sig["k"][i], sig["step_mm"][i], sig["true_force_n"][i] = k, step_mm, info["true_contact_force_n"]
             sig["contact_position_mm"][i] = info["contact_position_mm"]
+            sig["contact_tip_mm"][i] = info["contact_tip_mm"]
             sig["joint_rad"][i] = obs[5:7]
             sig["pose/object"][i, :3] = info["stage_pos_m"]
             sig["pose/object"][i, 3] = 1.0

@@ -9,7 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hapticsim.controllers.exploration import contact_detected, next_position, normal_angle_rad
+from hapticsim.controllers.exploration import (NORMAL_ANGLE_METHODS, contact_detected, next_position,
+                                               normal_angle_rad)
 from hapticsim.sim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 from hapticsim.sensing.finger_kinematics import FingerGeometry, forward_kinematics, inverse_kinematics
@@ -88,11 +89,23 @@ class FingerExploreEnv(gym.Env):
     `max_no_contact_s` (default 1 s). Truncated after `max_steps` periods (the fixed
     exploration length, default 1000 = 10 s).
 
+    ## Info
+    time_s [s]; in_contact (ICS found a contact this period); normal_force_n and
+    target_force_n [N]; contact_position_mm (P_now in {O}) and contact_tip_mm ((y_c, z_c)
+    in {E}) [mm]; true_contact_force_n: magnitude of MuJoCo's total tip-object contact
+    force, normal plus friction (about 1.1 F_N when sliding on the smooth plate; not a
+    normal force: compare F_d with normal_force_n); stage_pos_m (stage_x, y, z) [m]; after
+    reset approach_steps; after step k, step_mm, alpha_rad, left_workspace,
+    contact_lost, reward_force, reward_leave.
+
     ## Arguments
     object (one of `sim.finger_plant.FINGER_OBJECTS`, default "smooth_plate"),
     target_force (F_d [N], 0 < F_d <= 1.1, default 0.5), stage ("fixed" | "random" |
     "handheld"), max_steps, workspace_x_mm, max_no_contact_s, leave_penalty, servo_ki,
-    servo_time_constant_s, render_mode (None | "rgb_array"), width, height.
+    servo_time_constant_s, normal_angle ("radial": theta_c = atan2(z_c, y_c) as in Table 2;
+    "surface": the tip's true surface normal at the contact point; they differ off the
+    tip's axes: at the tip's end, where this finger touches a plate, radial is about 7 deg
+    off, which biases the force upward), render_mode (None | "rgb_array"), width, height.
 
     ## Version History
     v0: first version.
@@ -103,12 +116,15 @@ class FingerExploreEnv(gym.Env):
     def __init__(self, object: str = "smooth_plate", target_force: float = 0.5, stage: str = "fixed",
                  max_steps: int = 1000, workspace_x_mm: tuple[float, float] = (30.0, 100.0),
                  max_no_contact_s: float = 1.0, leave_penalty: float = 10.0, servo_ki: float = 20.0,
-                 servo_time_constant_s: float = 0.095, render_mode: str | None = None,
+                 servo_time_constant_s: float = 0.095, normal_angle: str = "radial",
+                 render_mode: str | None = None,
                  width: int = 320, height: int = 240) -> None:
         if object not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage not in STAGE_MODES:
             raise ConfigError(f"unknown stage {stage!r}; valid: {', '.join(STAGE_MODES)}")
+        if normal_angle not in NORMAL_ANGLE_METHODS:
+            raise ConfigError(f"unknown normal_angle {normal_angle!r}; valid: {', '.join(NORMAL_ANGLE_METHODS)}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if isinstance(target_force, bool) or not isinstance(target_force, (int, float)) or not (
@@ -132,6 +148,7 @@ class FingerExploreEnv(gym.Env):
         self.leave_penalty = float(leave_penalty)
         self.servo_ki = float(servo_ki)
         self.servo_time_constant_s = float(servo_time_constant_s)
+        self.normal_angle_method = normal_angle
         self.render_mode = render_mode
         self._size = (height, width)
         self._renderer = None
@@ -175,7 +192,8 @@ class FingerExploreEnv(gym.Env):
             self.tangential_force_n = 0.0
             self.ics.reset()
             self._no_contact_s += self.dt_s
-        self.normal_angle = normal_angle_rad(float(theta[0] + theta[1]), self.contact_tip_mm)
+        self.normal_angle = normal_angle_rad(float(theta[0] + theta[1]), self.contact_tip_mm,
+                                             self.normal_angle_method)
         position = forward_kinematics(theta, self.contact_tip_mm, self.geometry)
         if self._position_mm is not None:
             self.velocity_mm_per_s = float(np.hypot(*(position - self._position_mm))) / self.dt_s

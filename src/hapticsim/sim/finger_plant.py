@@ -208,6 +208,11 @@ class FingerMujocoPlant:
         self._ki_h = sp.integral_gain_per_s * h
         self._raw = np.zeros(6)
         self._filtered = np.zeros(6)
+        self._filtered_site = np.zeros(6)
+        index = np.r_[np.arange(self._force_sel.start, self._force_sel.stop),
+                      np.arange(self._torque_sel.start, self._torque_sel.stop)]
+        contiguous = bool(np.all(np.diff(index) == 1))
+        self._site_sensors = slice(int(index[0]), int(index[-1]) + 1) if contiguous else index
         cutoff = self.sensor_params.cutoff_hz
         self._alpha = 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * m.opt.timestep)
         self.reset(seed=0)
@@ -230,8 +235,8 @@ class FingerMujocoPlant:
         self._stage_home = np.array([stage_x_offset_m, 0.0, 0.0])
         self._plan_stage()
         self._t0 = float(d.time)
-        raw = self._read_raw()
-        self._filtered[:] = raw
+        self._filtered_site[:] = self.data.sensordata[self._site_sensors]
+        self._filtered[:] = self._read_raw()
         return self._frame()
 
     def apply(self, joint_cmd_rad: np.ndarray) -> None:
@@ -246,17 +251,25 @@ class FingerMujocoPlant:
         """One control period: stage update, `substeps` physics steps (servo loop, DAQ filter), sample."""
         m, d = self.model, self.data
         d.ctrl[2:5] = self._stage_target(float(d.time) - self._t0)
-        alpha, filtered = self._alpha, self._filtered
+        alpha, filtered, sensors = self._alpha, self._filtered_site, self._site_sensors
         lag, ki_h, limit = self._lag, self._ki_h, self.servo_params.integral_limit_rad
-        target, reference, integral = self._target, self._reference, self._integral
-        for _ in range(self.substeps):
-            reference += lag * (target - reference)
+        (t0, t1), (r0, r1), (i0, i1) = self._target.tolist(), self._reference.tolist(), self._integral.tolist()
+        (lo0, lo1), (hi0, hi1) = self.joint_low.tolist(), self.joint_high.tolist()
+        a0, a1 = int(self._joint_qadr[0]), int(self._joint_qadr[1])
+        qpos, ctrl, sd = d.qpos, d.ctrl, d.sensordata
+        for _ in range(self.substeps):  # scalar arithmetic: 2 joints, 5 substeps a period
+            r0 += lag * (t0 - r0)
+            r1 += lag * (t1 - r1)
             if ki_h:
-                integral += ki_h * (reference - d.qpos[self._joint_qadr])
-                np.clip(integral, -limit, limit, out=integral)
-            d.ctrl[:2] = np.clip(reference + integral, self.joint_low, self.joint_high)
+                i0 = min(max(i0 + ki_h * (r0 - qpos[a0]), -limit), limit)
+                i1 = min(max(i1 + ki_h * (r1 - qpos[a1]), -limit), limit)
+            ctrl[0] = min(max(r0 + i0, lo0), hi0)
+            ctrl[1] = min(max(r1 + i1, lo1), hi1)
             mujoco.mj_step(m, d)
-            filtered += alpha * (self._read_raw() - filtered)
+            filtered += alpha * (sd[sensors] - filtered)
+        self._reference[:] = (r0, r1)
+        self._integral[:] = (i0, i1)
+        self._filtered[:] = self._compensate(filtered)
         if not all(map(math.isfinite, d.qpos.tolist())):
             raise FloatingPointError("physics diverged (NaN in qpos)")
         return self._frame()
@@ -285,18 +298,21 @@ class FingerMujocoPlant:
 
     # -- internals ------------------------------------------------------------------------
     def _read_raw(self) -> np.ndarray:
-        """Environment's wrench on the tip in the sensor frame, the tip's weight removed.
+        """Environment's wrench on the tip in the sensor frame, the tip's weight removed."""
+        return self._compensate(self.data.sensordata[self._site_sensors])
+
+    def _compensate(self, site_wrench: np.ndarray) -> np.ndarray:
+        """-(site force, torque) less the tip's weight: the environment's wrench on the tip.
 
         The weight's wrench in the sensor frame is [I; skew(r)] R^T m g, with r the tip's
-        centre of mass in the sensor frame (constant: both are fixed on the tip body).
+        centre of mass in the sensor frame (constant: both are fixed on the tip body). In
+        `step` the DAQ filter runs on the site readings and the weight is removed with the
+        period's final orientation (what taring does; the tip turns < 1 mrad per period,
+        a weight error < 1e-4 N, far below one count).
         """
-        d = self.data
-        sd = d.sensordata
-        rot = d.site_xmat[self._site].reshape(3, 3)
+        rot = self.data.site_xmat[self._site].reshape(3, 3)
         raw = self._raw
-        raw[:3] = sd[self._force_sel]
-        raw[3:] = sd[self._torque_sel]
-        raw += self._weight_map @ (self._weight_world @ rot)
+        np.add(site_wrench, self._weight_map @ (self._weight_world @ rot), out=raw)
         np.negative(raw, out=raw)
         return raw
 
