@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -49,6 +50,15 @@ def test_algorithm3_session_applies_the_shift_after_each_exploration():
         assert used[j + 1] == adapt_params(used[j], 0.6, m["mean_force_n"], m["mse_n2"], m["sd_force_n"])
     with pytest.raises(ConfigError, match="fuzzy"):
         adaptive_session(ExplorationSetup(force_law="pid"), seed=0)
+
+
+def test_alpha_k_and_normal_angle_reach_the_exploration():
+    base = ExplorationSetup(object="smooth_plate", target_force_n=0.4, stage="fixed", max_steps=150)
+    runs = {name: explore(setup, seed=0).metrics for name, setup in (
+        ("paper", base), ("alpha3", replace(base, alpha_k=3.0)), ("surface", replace(base, normal_angle="surface")))}
+    assert runs["alpha3"] != runs["paper"] and runs["surface"] != runs["paper"]
+    with pytest.raises(ConfigError, match="alpha_k"):
+        ExplorationSetup(alpha_k=-1.0)
 
 
 def test_sliding_fidelity_ours_is_quiet_and_mujoco_default_is_not():
@@ -118,6 +128,8 @@ def test_bench_rerun_records_force_contact_trajectory_and_object(tmp_path, capsy
     (["--stage", "wobbly"], "unknown stage 'wobbly'"),
     (["--table6-steps", "3"], "step range"),
     (["--pid-grid", "1/2"], "bad PID gain set"),
+    (["--alpha-k", "0"], "--alpha-k must be within 0..10"),
+    (["--normal-angle", "tilted"], "valid: radial, surface"),
 ])
 def test_bench_bad_options_give_one_line_and_exit_2(extra, message, capsys):
     try:

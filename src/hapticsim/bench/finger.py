@@ -157,11 +157,12 @@ def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
 
     case = trial.case_dict
     part = case["part"]
+    variant = {k: case[k] for k in ("alpha_k", "normal_angle") if k in case}
     if part == "fidelity":
         return _fidelity_trial(case)
     if part == "session":
         setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
-                                 max_steps=case["max_steps"])
+                                 max_steps=case["max_steps"], **variant)
         runs, used = adaptive_session(setup, trial.seed, adapt=trial.controller == "fuzzy-adaptive",
                                       explorations=case["explorations"], want_signals=want_signals)
         return _session_result(runs, used, want_signals)
@@ -169,15 +170,16 @@ def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
         law, _, gains = trial.controller.partition(":")
         pid = PidGains(*(float(g) for g in gains.split("/"))) if gains else None
         setup = ExplorationSetup(object=case["object"], target_force_n=FIG5_TARGET_N, stage=case["stage"],
-                                 force_law=law, step_mm=0.45, max_steps=case["max_steps"])
+                                 force_law=law, step_mm=0.45, max_steps=case["max_steps"], **variant)
     elif part == "table6":
         pid = None
         if trial.controller == "open-loop":
             setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
-                                     step_mm=case["value"], max_steps=case["max_steps"])
+                                     step_mm=case["value"], max_steps=case["max_steps"], **variant)
         else:
             setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
-                                     target_velocity_mm_per_s=case["value"], max_steps=case["max_steps"])
+                                     target_velocity_mm_per_s=case["value"], max_steps=case["max_steps"],
+                                     **variant)
     else:
         raise ValueError(f"unknown part {part!r}")
     run = explore(setup, trial.seed, pid_gains=pid, want_signals=want_signals or part == "table6")
@@ -224,6 +226,10 @@ class FingerBench:
                             help="the longest exploration in 100 Hz periods (default: 1000 = 10 s)")
         parser.add_argument("--fig5-seeds", type=int, default=3,
                             help="explorations per PID candidate and method in the Fig. 5 part (default: 3)")
+        parser.add_argument("--alpha-k", type=float, default=1.0,
+                            help="FIS output scale alpha_k of Sec. 4.2 (default: 1, as in the paper)")
+        parser.add_argument("--normal-angle", default="radial",
+                            help="theta_c of Table 2: radial (the paper's) or surface (the tip's true normal)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="also plot the Fig. 5 comparison and the sliding-fidelity traces")
         parser.set_defaults(seeds=1)
@@ -260,6 +266,12 @@ class FingerBench:
                 values = []
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
                 raise ConfigError(f"bad PID gain set {g!r}; expected kp/ki/kd, three numbers >= 0")
+        from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
+
+        if args.normal_angle not in NORMAL_ANGLE_METHODS:
+            raise ConfigError(f"unknown normal angle {args.normal_angle!r}; valid: {', '.join(NORMAL_ANGLE_METHODS)}")
+        if not (math.isfinite(args.alpha_k) and 0.0 < args.alpha_k <= 10.0):
+            raise ConfigError(f"--alpha-k must be within 0..10, got {args.alpha_k}")
         if not 50 <= args.max_steps <= 100_000:
             raise ConfigError(f"--max-steps must be within 50..100000 periods, got {args.max_steps}")
         if not 1 <= args.fig5_seeds <= 20:
@@ -269,12 +281,18 @@ class FingerBench:
         self._validate(args)
         seeds = range(args.seeds)
         stage = args.stage
+        variant = {}
+        if args.alpha_k != 1.0:
+            variant["alpha_k"] = args.alpha_k
+        if args.normal_angle != "radial":
+            variant["normal_angle"] = args.normal_angle
         trials: list[Trial] = []
         if "fidelity" in args.parts:
             cases = [{"part": "fidelity", "contacts": c, "target": f}
                      for c in ("ours", "default") for f in FIDELITY_FORCES_N]
             trials += make_trials("finger", ["none"], cases, [0])
-        session = {"part": "session", "stage": stage, "explorations": args.explorations, "max_steps": args.max_steps}
+        session = {"part": "session", "stage": stage, "explorations": args.explorations, "max_steps": args.max_steps,
+                   **variant}
         if "table4" in args.parts:
             cases = [{**session, "object": o, "target": f} for o in args.objects for f in args.targets]
             trials += make_trials("finger", ["fuzzy-adaptive"], cases, seeds)
@@ -285,11 +303,12 @@ class FingerBench:
             trials += [t for t in make_trials("finger", ["fuzzy-adaptive"], cases, seeds) if t.key not in known]
         if "fig5" in args.parts:
             laws = ["fuzzy"] + [f"pid:{g}" for g in args.pid_grid]
-            cases = [{"part": "fig5", "object": o, "stage": stage, "max_steps": args.max_steps}
+            cases = [{"part": "fig5", "object": o, "stage": stage, "max_steps": args.max_steps, **variant}
                      for o in (FIG5_TRAIN_OBJECT, FIG5_TEST_OBJECT)]
             trials += make_trials("finger", laws, cases, range(args.fig5_seeds))
         if "table6" in args.parts:
-            base = [{"part": "table6", "object": o, "target": f, "stage": stage, "max_steps": args.max_steps}
+            base = [{"part": "table6", "object": o, "target": f, "stage": stage, "max_steps": args.max_steps,
+                     **variant}
                     for o in args.table6_objects for f in args.table6_targets]
             trials += make_trials("finger", ["open-loop"], [{**c, "value": s} for c in base for s in args.table6_steps],
                                   seeds)
@@ -502,7 +521,8 @@ def plot_finger_figure(args: argparse.Namespace):
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5))
     for law, colour in (("fuzzy", "tab:blue"), ("pid", "tab:red")):
         setup = ExplorationSetup(object=FIG5_TEST_OBJECT, target_force_n=FIG5_TARGET_N, stage=args.stage,
-                                 force_law=law)
+                                 force_law=law, max_steps=args.max_steps, normal_angle=args.normal_angle,
+                                 alpha_k=args.alpha_k)
         run = explore(setup, 0, pid_gains=gains, want_signals=True)
         label = f"{law}{'' if law == 'fuzzy' or not best else ' ' + best[4:]}: SD {run.metrics['sd_force_n']:.3f} N"
         axes[0].plot(run.time_s, run.signals["normal_force_n"], color=colour, lw=0.8, label=label)

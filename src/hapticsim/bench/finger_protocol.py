@@ -66,6 +66,9 @@ class ExplorationSetup:
         area_x_mm: which area of the object (stage offset, see the module docstring).
         max_steps: the most periods (100 Hz) an exploration may last.
         smooth_window: Algorithm 2 line 14's filter length (see `exploration_metrics`).
+        normal_angle: the env's theta_c method ("radial" = Table 2, or "surface").
+        alpha_k: the FIS output scale of Sec. 4.2 (1 in the paper), used when no
+            fuzzy_params are given.
     """
 
     object: str = "smooth_plate"
@@ -77,6 +80,8 @@ class ExplorationSetup:
     area_x_mm: float = 0.0
     max_steps: int = 1000
     smooth_window: int = 10
+    normal_angle: str = "radial"
+    alpha_k: float = 1.0
 
     def __post_init__(self) -> None:
         if self.force_law not in FORCE_LAW_NAMES:
@@ -86,6 +91,8 @@ class ExplorationSetup:
         v = self.target_velocity_mm_per_s
         if v is not None and not (math.isfinite(v) and 0.0 < v <= 20.0):
             raise ConfigError(f"target velocity must be within 0..20 mm/s, got {v!r}")
+        if not (math.isfinite(self.alpha_k) and 0.0 < self.alpha_k <= 10.0):
+            raise ConfigError(f"alpha_k must be within 0..10, got {self.alpha_k!r}")
 
 
 @dataclass
@@ -121,10 +128,12 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     own_env = env is None
     if own_env:
         env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
-                       stage=setup.stage, max_steps=setup.max_steps).unwrapped
+                       stage=setup.stage, max_steps=setup.max_steps, normal_angle=setup.normal_angle).unwrapped
     elif (env.object, env.target_force_n) != (setup.object, setup.target_force_n):
         raise ValueError("the env passed to explore() was made for another object or target")
     dt = env.dt_s
+    if fuzzy_params is None:
+        fuzzy_params = MamdaniParams(alpha_k=setup.alpha_k)
     law = FuzzyForceLaw(fuzzy_params, dt_s=dt) if setup.force_law == "fuzzy" else PidForceLaw(pid_gains, dt_s=dt)
     if setup.target_velocity_mm_per_s is None:
         steps_src = OpenLoopStep(setup.step_mm)
@@ -196,9 +205,9 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
     if setup.force_law != "fuzzy":
         raise ConfigError("Algorithm 3 adapts the fuzzy controller; use force_law='fuzzy'")
     rng = np.random.default_rng(seed)
-    params = fuzzy_params or MamdaniParams()
+    params = fuzzy_params or MamdaniParams(alpha_k=setup.alpha_k)
     env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
-                   stage=setup.stage, max_steps=setup.max_steps).unwrapped
+                   stage=setup.stage, max_steps=setup.max_steps, normal_angle=setup.normal_angle).unwrapped
     runs, used = [], []
     try:
         for j in range(explorations):
