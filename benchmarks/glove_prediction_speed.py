@@ -1,10 +1,12 @@
 """Speed of the grasp predictors for the exoskeleton glove: one update per 20 Hz sample.
 
 Reports, for one synthetic subject with all 33 grasps modelled: the time of one
-trajectory-predictor update (Sec. II-C, both time scalings) and of one regression-predictor
-update (Eq. 5-9), best of N repeats, at a history of 1 s (20 samples) and at the 10 s cap
-(200 samples), against the 50 ms sample period; and the offline cost of training (PCA +
-GP table of Eq. 10-13). Timings are of this machine in this run (it may be shared).
+trajectory-predictor update at 20 Hz (Sec. II-C, both time scalings; the matching is
+vectorised over the 33 grasps) and of one regression-predictor update (Eq. 5-9), best of N
+repeats, at a history of 1 s (20 samples) and at the 10 s cap (200 samples), against the
+50 ms sample period; and the offline cost of training (PCA + GP table of Eq. 10-13).
+`hapticsim bench glove` prints the same measurement (`hapticsim.bench.glove.update_timing`).
+Timings are of this machine in this run (it may be shared).
 
 Run: python benchmarks/glove_prediction_speed.py [--repeats 20] [--threads 1]
 (--threads sets OPENBLAS_NUM_THREADS before numpy loads; the arrays are small, so BLAS
@@ -29,41 +31,22 @@ def main() -> None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", str(args.threads))
         os.environ.setdefault("OMP_NUM_THREADS", str(args.threads))
 
-    import numpy as np
-
-    from hapticsim.prediction import SyntheticDatasetParams, TrajectoryParams, generate_dataset
-    from hapticsim.prediction.evaluate import train_models
+    from hapticsim.bench.glove import best_update_times_ms, synthetic_stream
+    from hapticsim.prediction import TrajectoryParams
 
     rate_hz, history_cap = 20.0, 200
-    data = generate_dataset(SyntheticDatasetParams(n_subjects=1), rng=np.random.default_rng(args.seed))
-    test = data.trials[0]
-    train = data.trials[1:]
     start = time.perf_counter()
-    models = train_models(train)
-    train_s = time.perf_counter() - start
-
-    # A 10 s stream at 20 Hz: the test reach (noisy), then the grasp held.
-    rng = np.random.default_rng(args.seed + 1)
+    models, time_s, angles = synthetic_stream(args.seed, history_cap, rate_hz)  # 10 s at 20 Hz, noisy
+    train_s = time.perf_counter() - start  # data generation + training
     n = history_cap
-    angles = np.repeat(test.angles_deg[-1:], n, axis=0)
-    angles[: len(test.angles_deg)] = test.angles_deg
-    angles = angles + rng.uniform(-5.0, 5.0, angles.shape)
-    time_s = np.arange(n) / rate_hz
 
     def per_update_best(make):
-        best = np.full(n, np.inf)
-        for _ in range(args.repeats):
-            predictor = make()
-            for j in range(n):
-                t0 = time.perf_counter()
-                predictor.update(time_s[j], angles[j])
-                best[j] = min(best[j], time.perf_counter() - t0)
-        return best * 1e3
+        return best_update_times_ms(make, time_s, angles, args.repeats)
 
     period_ms = 1e3 / rate_hz
     print(f"one synthetic subject, {len(models.table.grasps)} grasps, p = {models.pca.n_components} PCs, "
           f"table m' = {models.table.t_s.size}; best of {args.repeats}; sample period {period_ms:.0f} ms")  # fmt: skip
-    print(f"training (PCA + {len(models.table.grasps)}x{models.pca.n_components} GPs + regression poses): "
+    print(f"data + training (PCA + {len(models.table.grasps)}x{models.pca.n_components} GPs + regression poses): "
           f"{train_s * 1e3:.1f} ms (one run)")  # fmt: skip
     rows = [
         ("trajectory, scalar rho (Eq. 16)",

@@ -241,6 +241,24 @@ def test_evaluation_is_deterministic_per_seed():
         EvaluationParams(fractions=(0.5, 1.0))
 
 
+def test_per_subject_evaluations_concatenate_to_the_full_one():
+    # What `hapticsim bench glove` relies on to run subjects in parallel.
+    small = SyntheticDatasetParams(n_subjects=2, grasps=(2, 9, 17), n_objects=2, n_trials=2)
+    prm = EvaluationParams(fractions=(0.25, 0.5, 1.0))
+    full = run_evaluation(5, small, prm)
+    parts = [run_evaluation(5, small, prm, subjects=[s]) for s in (1, 2)]
+    assert [p.subjects for p in parts] == [(1,), (2,)]
+    for name in ("trajectory_pred", "regression_pred", "regression_first_fraction", "trajectory_heuristic_hit"):
+        np.testing.assert_array_equal(np.concatenate([getattr(p, name) for p in parts]), getattr(full, name))
+    np.testing.assert_array_equal(parts[0].confusion("trajectory") + parts[1].confusion("trajectory"),
+                                  full.confusion("trajectory"))  # fmt: skip
+    per_subject = [p.accuracy_at(0.25, "trajectory", "absolute")[0] for p in parts]
+    assert full.accuracy_at(0.25, "trajectory", "absolute") == pytest.approx(
+        (np.mean(per_subject), np.std(per_subject, ddof=1)))
+    with pytest.raises(ConfigError, match="valid: 1, 2"):
+        run_evaluation(5, small, prm, subjects=[3])
+
+
 # ----- loader -------------------------------------------------------------------------------
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])
 def test_loader_round_trip(tmp_path, small_dataset, suffix):

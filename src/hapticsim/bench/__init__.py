@@ -11,7 +11,8 @@ import importlib
 from typing import Any
 
 #: bench system name -> module exposing BENCH. Only systems that exist are listed.
-SYSTEMS: dict[str, str] = {"ar10": "hapticsim.bench.ar10", "finger": "hapticsim.bench.finger"}
+SYSTEMS: dict[str, str] = {"ar10": "hapticsim.bench.ar10", "finger": "hapticsim.bench.finger",
+                           "glove": "hapticsim.bench.glove"}
 
 
 def load_system(name: str) -> Any:

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from hapticsim.errors import ConfigError
-from hapticsim.prediction.dataset import minimum_jerk
 from hapticsim.prediction.grasps import grasp
 
 #: Glove grasp name -> Feix grasp number (Sec. III-B of the grasp-prediction paper).
@@ -84,11 +83,20 @@ class SimulatedWearer:
         self.start("medium_cylinder", np.zeros(5), duration_s=params.duration_s[0])
 
     def start(self, grasp_name: str, q0_rad: np.ndarray, duration_s: float | None = None,
-              rng: np.random.Generator | None = None, start_time_s: float = 0.0) -> None:
+              rng: np.random.Generator | None = None, start_time_s: float = 0.0,
+              target_rad: np.ndarray | None = None) -> None:
         """Begin a reach from ``q0_rad`` to ``grasp_name``; T drawn from ``duration_s`` range
-        with ``rng`` unless given."""
+        with ``rng`` unless given. ``target_rad`` (5,) replaces the grasp's nominal MCP
+        targets (a person's own version of the grasp, e.g. for a data set)."""
         self.grasp_name = grasp_name
-        self.target_rad = glove_mcp_target_rad(grasp_name)
+        nominal = glove_mcp_target_rad(grasp_name)
+        if target_rad is None:
+            self.target_rad = nominal
+        else:
+            target = np.array(target_rad, dtype=np.float64)
+            if target.shape != nominal.shape or not np.all(np.isfinite(target)):
+                raise ConfigError(f"target_rad must be 5 finite MCP angles, got {target_rad!r}")
+            self.target_rad = target
         self.q0 = np.array(q0_rad, dtype=np.float64)
         self.q_rest = self.q0.copy()
         if duration_s is None:
@@ -105,13 +113,15 @@ class SimulatedWearer:
         """q_d and dq_d of the minimum-jerk path at ``time_s``."""
         tau = (time_s - self.onset_s) / self.duration_s
         delta = self.target_rad - self.q0
-        s = float(minimum_jerk(np.array(tau)))
+        # minimum_jerk() on a scalar, in plain floats (the same operations, 3x cheaper per substep).
         x = min(max(tau, 0.0), 1.0)
+        s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
         ds = 30.0 * x * x * (1.0 - x) ** 2 / self.duration_s
         return self.q0 + delta * s, delta * ds
 
     def torque(self, time_s: float, mcp_rad: np.ndarray, mcp_vel_rad_s: np.ndarray) -> np.ndarray:
         q_d, dq_d = self.desired(time_s)
         active = self._kp * (q_d - mcp_rad) + self._kd * (dq_d - mcp_vel_rad_s) + self._kt * (q_d - self.q_rest)
-        np.clip(active, -self._tmax, self._tmax, out=active)
+        np.minimum(active, self._tmax, out=active)  # = np.clip, without its Python-level overhead
+        np.maximum(active, -self._tmax, out=active)
         return self._gain * active - self._kt * (mcp_rad - self.q_rest)

@@ -4,7 +4,9 @@ Data: the 33 Feix grasps and their postures (`grasps`), a **synthetic** HUST-lik
 generator and a loader for real recordings (`dataset`). Prediction core, pure numpy: PCA
 (Eq. 1-4, `pca`), regression-based prediction (Eq. 5-9, `regression`), trajectory-based
 prediction with Gaussian processes (Eq. 10-19 and Algorithm 1, `trajectory`) and the
-evaluation of Sec. III-A (Eq. 20, Table I, Fig. 6, `evaluate`).
+evaluation of Sec. III-A (Eq. 20, Table I, Fig. 6, `evaluate`). The glove experiment of
+Sec. III-B (recordings made in the MuJoCo glove model, Fig. 11) is
+`hapticsim.prediction.glove_experiment`; it needs MuJoCo, so it is not imported here.
 """
 
 from hapticsim.prediction.dataset import (

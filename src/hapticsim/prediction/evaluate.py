@@ -15,6 +15,12 @@ regression prediction when its confidence first crosses the threshold, with the 
 of motion that took (a trial that never converges counts as wrong). Accuracy against the
 percentage of motion completed (Fig. 6) for both, and 33x33 confusion matrices (Fig. 4;
 rows: test grasp, columns: predicted). Mean and standard deviation are over subjects.
+
+The trajectory-only evaluation of the glove experiment (Sec. III-B, Fig. 11) shares the
+pieces: `fit_trajectory_models` (PCA + GP table of one fold), `predict_trial_prefixes`,
+`confusion_counts`, `percent_by_subject`, and `evaluate_trajectory` runs them on any
+measured trials (any number of DOF, any grasp labels, leave-one-out or a train/test half
+split, no added noise) into a `TrajectoryEvaluation`.
 """
 
 from __future__ import annotations
@@ -41,11 +47,18 @@ from hapticsim.prediction.trajectory import (
 
 __all__ = [
     "PAPER_TABLE_I",
+    "SPLITS",
     "EvaluationParams",
     "EvaluationResult",
     "TrainedModels",
+    "TrajectoryEvaluation",
     "train_models",
+    "fit_trajectory_models",
+    "predict_trial_prefixes",
+    "confusion_counts",
+    "percent_by_subject",
     "evaluate_dataset",
+    "evaluate_trajectory",
     "run_evaluation",
 ]
 
@@ -58,6 +71,11 @@ PAPER_TABLE_I: dict[str, dict[str, float]] = {
 }  # fmt: skip
 
 PCA_POSTURES = ("final", "all")
+#: Train/test splits of `evaluate_trajectory`: leave one trial out (as Sec. III-A), or train on
+#: the first half of each (subject, grasp, object)'s trials and test on the rest (Sec. III-B:
+#: "Five of those ten trials were used to formulate the Gaussian processes ... The remaining
+#: five were used for the testing").
+SPLITS = ("leave_one_out", "half")
 
 
 @dataclass(frozen=True)
@@ -108,12 +126,49 @@ class TrainedModels:
         return RegressionPredictor(self.regression, params, self.coupling)
 
 
-def _fit(labels, curves, first, last, samples, grasps, prm: EvaluationParams, coupling) -> TrainedModels:
-    if prm.pca_postures == "final":
-        pca = fit_pca(last, prm.n_components)
+def fit_trajectory_models(
+    labels: np.ndarray,
+    curves: np.ndarray,
+    last: np.ndarray,
+    samples: Sequence[np.ndarray],
+    grasps: Sequence[int],
+    n_components: int,
+    pca_postures: str = "final",
+    gp: GpParams = GpParams(),
+) -> tuple[PcaModel, GpTable]:
+    """One fold's trajectory models: the PCA of Eq. 1-4 on the final postures ``last`` (N, d)
+    (Eq. 2; ``pca_postures="all"``: on every sample of ``samples``), then the GP table of
+    Eq. 10-13 from the resampled ``curves`` (N, m, d) projected with Eq. 4."""
+    if pca_postures == "final":
+        pca = fit_pca(last, n_components)
+    elif pca_postures == "all":
+        pca = fit_pca(np.concatenate(samples), n_components)
     else:
-        pca = fit_pca(np.concatenate(samples), prm.n_components)
-    table = fit_gp_table(curves @ pca.components, labels, grasps, prm.gp)
+        raise ConfigError(f"pca_postures {pca_postures!r}; valid: {', '.join(PCA_POSTURES)}")
+    return pca, fit_gp_table(curves @ pca.components, labels, grasps, gp)
+
+
+def predict_trial_prefixes(
+    pca: PcaModel,
+    table: GpTable,
+    time_s: np.ndarray,
+    angles: np.ndarray,
+    fractions: np.ndarray,
+    time_stretch: float,
+    params: TrajectoryParams,
+) -> np.ndarray:
+    """Eq. 17's predicted grasp after each fraction of one measured trial (``angles`` (n, d) at
+    ``time_s``): project with Eq. 4 and match the prefixes (Eq. 14-16 or Algorithm 1) with the
+    times scaled by ``time_stretch`` (Sec. III-A's 1.5)."""
+    elapsed = np.asarray(time_s, dtype=np.float64) - time_s[0]
+    lengths = _prefix_lengths(elapsed, np.asarray(fractions, dtype=np.float64))
+    pred, _ = predict_prefixes(table, pca.project(angles), elapsed * time_stretch, lengths, params)
+    return pred
+
+
+def _fit(labels, curves, first, last, samples, grasps, prm: EvaluationParams, coupling) -> TrainedModels:
+    pca, table = fit_trajectory_models(labels, curves, last, samples, grasps, prm.n_components,
+                                       prm.pca_postures, prm.gp)  # fmt: skip
     regression = RegressionModel.from_trials(pca, labels, first, last, grasps)
     return TrainedModels(pca, table, regression, coupling)
 
@@ -172,7 +227,7 @@ class EvaluationResult:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
     def _per_subject(self, hits: np.ndarray) -> np.ndarray:
-        return np.stack([hits[self.subject == s].mean(axis=0) for s in self.subjects]) * 100.0
+        return percent_by_subject(hits, self.subject, self.subjects)
 
     def accuracy_by_fraction(self, method: str, kind: str) -> np.ndarray:
         """(subjects, fractions) accuracy in percent; method "trajectory" or "regression",
@@ -225,7 +280,6 @@ class EvaluationResult:
         column: predicted, index = Feix number - 1):
         trajectory at the report fraction, regression at its first converged prediction
         (unconverged trials are left out)."""
-        matrix = np.zeros((33, 33), dtype=np.int64)
         if method == "trajectory":
             column = int(np.flatnonzero(np.isclose(self.fractions, self.report_fraction))[0])
             pred = self.trajectory_pred[:, column]
@@ -233,9 +287,7 @@ class EvaluationResult:
             pred = self.regression_first_pred
         else:
             raise ConfigError(f"method {method!r}; valid: trajectory, regression")
-        ok = pred > 0
-        np.add.at(matrix, (self.true_grasp[ok] - 1, pred[ok] - 1), 1)
-        return matrix
+        return confusion_counts(self.true_grasp, pred, range(1, 34))
 
     def summary(self, fractions: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)) -> str:
         """Table I beside the paper's and the accuracy at some fractions, as text."""
@@ -262,6 +314,32 @@ class EvaluationResult:
         return "\n".join(lines)
 
 
+def percent_by_subject(hits: np.ndarray, subject: np.ndarray, subjects: Sequence[int]) -> np.ndarray:
+    """Per-subject mean of ``hits`` (N, ...) (bool or 0/1) in percent: (len(subjects), ...)."""
+    hits = np.asarray(hits)
+    subject = np.asarray(subject)
+    return np.stack([hits[subject == s].mean(axis=0) for s in subjects]) * 100.0
+
+
+def confusion_counts(true: np.ndarray, pred: np.ndarray, classes: Sequence[int]) -> np.ndarray:
+    """Confusion matrix as counts (C, C): row = true class, column = predicted, in the order of
+    ``classes``. Predictions outside ``classes`` (e.g. -1, not converged) are left out."""
+    classes = np.asarray(list(classes))
+    true, pred = np.asarray(true).ravel(), np.asarray(pred).ravel()
+    if true.shape != pred.shape:
+        raise ConfigError(f"true and pred must have the same length, got {true.shape} and {pred.shape}")
+    index = {int(k): i for i, k in enumerate(classes.tolist())}
+    bad = sorted({int(k) for k in true.tolist()} - set(index))
+    if bad:
+        raise ConfigError(f"true labels {bad} are not among the classes {classes.tolist()}")
+    matrix = np.zeros((classes.size, classes.size), dtype=np.int64)
+    ok = np.isin(pred, classes)
+    rows = np.array([index[int(k)] for k in true[ok].tolist()], dtype=np.intp)
+    cols = np.array([index[int(k)] for k in pred[ok].tolist()], dtype=np.intp)
+    np.add.at(matrix, (rows, cols), 1)
+    return matrix
+
+
 def _mean_sd(values: np.ndarray) -> tuple[float, float]:
     v = np.asarray(values, dtype=np.float64)
     if v.size == 0:
@@ -275,10 +353,16 @@ def _prefix_lengths(elapsed_s: np.ndarray, fractions: np.ndarray) -> np.ndarray:
 
 
 def evaluate_dataset(
-    dataset: TrajectoryDataset, params: EvaluationParams = EvaluationParams(), *, rng: np.random.Generator
+    dataset: TrajectoryDataset,
+    params: EvaluationParams = EvaluationParams(),
+    *,
+    rng: np.random.Generator,
+    subjects: Sequence[int] | None = None,
 ) -> EvaluationResult:
     """Run the Sec. III-A protocol of the grasp-prediction paper on ``dataset`` (see the module
-    docstring); ``rng`` draws the Eq. 20 noise, one child generator per subject."""
+    docstring); ``rng`` draws the Eq. 20 noise, one child generator per subject of the data set.
+    ``subjects`` evaluates only those (default all); each keeps the noise it gets in a full
+    run, so per-subject runs concatenate to the full one (what a parallel bench does)."""
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     prm = params
@@ -286,8 +370,11 @@ def evaluate_dataset(
     fractions = np.asarray(prm.fractions, dtype=np.float64)
     rows: dict[str, list] = {k: [] for k in ("subject", "true", "traj", "traj_h", "reg", "reg_h", "first",
                                              "first_h", "first_frac")}  # fmt: skip
-    subjects = dataset.subjects
-    for subject, s_rng in zip(subjects, rng.spawn(len(subjects)), strict=True):
+    all_subjects = dataset.subjects
+    chosen = _chosen_subjects(all_subjects, subjects)
+    for subject, s_rng in zip(all_subjects, rng.spawn(len(all_subjects)), strict=True):
+        if subject not in chosen:
+            continue
         trials = dataset.select(subject=subject)
         grasps = tuple(sorted({t.grasp for t in trials}))
         counts = {k: sum(t.grasp == k for t in trials) for k in grasps}
@@ -310,14 +397,13 @@ def evaluate_dataset(
             train = np.arange(len(trials)) != q
             models = _fit(labels[train], curves[train], first[train], last[train],
                           [clean[i] for i in np.flatnonzero(train)], grasps, prm, coupling)  # fmt: skip
-            pca, table = models.pca, models.table
             noisy16 = test.angles_deg + s_rng.uniform(-prm.noise_half_width_deg, prm.noise_half_width_deg,
                                                       size=test.angles_deg.shape)  # fmt: skip
             noisy12 = coupling.reduce(noisy16)
             elapsed = test.time_s - test.time_s[0]
             lengths = _prefix_lengths(elapsed, fractions)
-            phi = pca.project(noisy12)
-            traj_pred, _ = predict_prefixes(table, phi, elapsed * prm.time_stretch, lengths, prm.trajectory)
+            traj_pred = predict_trial_prefixes(models.pca, models.table, test.time_s, noisy12, fractions,
+                                               prm.time_stretch, prm.trajectory)  # fmt: skip
             predictor = models.regression_predictor(prm.regression)
             per_sample = np.empty(len(elapsed), dtype=np.int64)
             first_pred, first_frac = -1, np.nan
@@ -340,7 +426,7 @@ def evaluate_dataset(
     return EvaluationResult(
         fractions=fractions,
         report_fraction=prm.report_fraction,
-        subjects=subjects,
+        subjects=chosen,
         subject=np.array(rows["subject"]),
         true_grasp=np.array(rows["true"]),
         trajectory_pred=np.array(rows["traj"]),
@@ -359,8 +445,155 @@ def run_evaluation(
     seed: int = 0,
     dataset_params: SyntheticDatasetParams = SyntheticDatasetParams(),
     params: EvaluationParams = EvaluationParams(),
+    subjects: Sequence[int] | None = None,
 ) -> EvaluationResult:
-    """Generate the **synthetic** data set with ``seed`` and evaluate it (deterministic per seed)."""
+    """Generate the **synthetic** data set with ``seed`` and evaluate it (deterministic per seed);
+    ``subjects``: only those (see `evaluate_dataset`)."""
     data_rng, noise_rng = np.random.default_rng(seed).spawn(2)
     dataset = generate_dataset(dataset_params, rng=data_rng)
-    return evaluate_dataset(dataset, params, rng=noise_rng)
+    return evaluate_dataset(dataset, params, rng=noise_rng, subjects=subjects)
+
+
+def _chosen_subjects(available: Sequence[int], subjects: Sequence[int] | None) -> tuple[int, ...]:
+    if subjects is None:
+        return tuple(available)
+    chosen = tuple(int(s) for s in subjects)
+    missing = sorted(set(chosen) - set(available))
+    if missing or not chosen:
+        raise ConfigError(f"subjects {list(chosen)}: not in the data set {missing}; valid: "
+                          f"{', '.join(map(str, available))}")  # fmt: skip
+    return tuple(s for s in available if s in chosen)
+
+
+# ----- trajectory prediction only, on measured trials (the glove experiment) -------------------------
+@dataclass(frozen=True)
+class TrajectoryEvaluation:
+    """Outcomes of `evaluate_trajectory`: ``pred`` (N, F) the predicted class of each test trial
+    after each fraction of ``fractions``; ``true`` (N,) and ``subject`` (N,) per test trial;
+    ``classes`` the grasp labels in matrix order, ``class_names`` their names."""
+
+    fractions: np.ndarray
+    classes: tuple[int, ...]
+    class_names: tuple[str, ...]
+    subjects: tuple[int, ...]
+    subject: np.ndarray
+    true: np.ndarray
+    pred: np.ndarray
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("fractions", "subject", "true", "pred"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        if self.pred.shape != (self.true.size, self.fractions.size) or self.subject.shape != self.true.shape:
+            raise ConfigError("TrajectoryEvaluation: subject, true, pred and fractions shapes disagree")
+        if len(self.class_names) != len(self.classes):
+            raise ConfigError("TrajectoryEvaluation: one name per class")
+
+    def _column(self, fraction: float) -> int:
+        matches = np.flatnonzero(np.isclose(self.fractions, fraction))
+        if matches.size == 0:
+            raise ConfigError(f"fraction {fraction} was not evaluated; valid: {self.fractions.tolist()}")
+        return int(matches[0])
+
+    def accuracy_by_fraction(self) -> np.ndarray:
+        """(subjects, fractions) absolute accuracy in percent."""
+        return percent_by_subject(self.pred == self.true[:, None], self.subject, self.subjects)
+
+    def accuracy_at(self, fraction: float) -> tuple[float, float]:
+        """Mean and SD over subjects of the absolute accuracy [%] at one evaluated fraction."""
+        return _mean_sd(self.accuracy_by_fraction()[:, self._column(fraction)])
+
+    def confusion(self, fraction: float, subject: int | None = None) -> np.ndarray:
+        """Counts (C, C) at ``fraction`` (row: true, column: predicted), all subjects or one."""
+        rows = np.ones(self.true.size, dtype=bool) if subject is None else self.subject == subject
+        return confusion_counts(self.true[rows], self.pred[rows, self._column(fraction)], self.classes)
+
+    def confusion_rates(self, fraction: float) -> tuple[np.ndarray, np.ndarray]:
+        """Fig. 11 of the grasp-prediction paper: each subject's confusion matrix normalised per
+        row (fraction of a true class's trials predicted as each class), then the mean and the
+        SD over subjects (ddof 1; 0 for one subject), each (C, C)."""
+        per = []
+        for s in self.subjects:
+            counts = self.confusion(fraction, s).astype(np.float64)
+            totals = counts.sum(axis=1, keepdims=True)
+            per.append(np.divide(counts, totals, out=np.full_like(counts, np.nan), where=totals > 0))
+        stack = np.stack(per)
+        sd = stack.std(axis=0, ddof=1) if len(per) > 1 else np.zeros_like(stack[0])
+        return stack.mean(axis=0), sd
+
+
+def evaluate_trajectory(
+    subject: Sequence[int],
+    labels: Sequence[int],
+    time_s: Sequence[np.ndarray],
+    angles: Sequence[np.ndarray],
+    *,
+    classes: Sequence[int],
+    class_names: Sequence[str] | None = None,
+    trial_number: Sequence[int] | None = None,
+    split: str = "leave_one_out",
+    fractions: Sequence[float] = EvaluationParams().fractions,
+    time_stretch: float = 1.0,
+    n_components: int = DEFAULT_N_COMPONENTS,
+    pca_postures: str = "final",
+    gp: GpParams = GpParams(),
+    trajectory: TrajectoryParams = TrajectoryParams(),
+    description: str = "",
+) -> TrajectoryEvaluation:
+    """Trajectory-based prediction (Sec. II-C: PCA Eq. 1-4, GP table Eq. 10-13, matching Eq. 14-17)
+    evaluated per subject on measured trials, as is (no noise is added: measured data carry
+    their own). Models are per subject, as in the paper. Trial q has ``time_s[q]`` (n_q,),
+    ``angles[q]`` (n_q, d) and grasp ``labels[q]`` (one of ``classes``).
+
+    ``split="leave_one_out"``: each trial is tested against models trained on the subject's
+    other trials. ``split="half"``: per (subject, grasp), trials whose ``trial_number`` is at
+    most half the largest are the training set and the rest are tested (needs ``trial_number``).
+    """
+    subject = np.asarray(subject)
+    labels = np.asarray(labels)
+    n = labels.size
+    if subject.shape != (n,) or len(time_s) != n or len(angles) != n:
+        raise ConfigError(f"subject, labels, time_s and angles need one entry per trial ({n})")
+    classes = tuple(int(k) for k in classes)
+    names = tuple(class_names) if class_names is not None else tuple(str(k) for k in classes)
+    if split not in SPLITS:
+        raise ConfigError(f"split {split!r}; valid: {', '.join(SPLITS)}")
+    if split == "half":
+        if trial_number is None:
+            raise ConfigError("split 'half' needs trial_number")
+        trial_number = np.asarray(trial_number)
+    if not time_stretch > 0:
+        raise ConfigError(f"time_stretch must be > 0, got {time_stretch}")
+    fractions = np.asarray(fractions, dtype=np.float64)
+    if fractions.size == 0 or np.any((fractions <= 0.0) | (fractions > 1.0)):
+        raise ConfigError(f"fractions must lie in (0, 1], got {fractions.tolist()}")
+    m = gp.n_resample
+    curves = np.stack([resample_normalized(t, a, m) for t, a in zip(time_s, angles, strict=True)])
+    last = np.stack([np.asarray(a)[-1] for a in angles])
+    subjects = tuple(sorted(set(subject.tolist())))
+    out_subject, out_true, out_pred = [], [], []
+    for s in subjects:
+        mine = np.flatnonzero(subject == s)
+        counts = {k: int(np.sum(labels[mine] == k)) for k in classes}
+        if min(counts.values()) < 2:
+            raise ConfigError(f"subject {s}: every grasp needs >= 2 trials to train and test; counts {counts}")
+        if split == "half":
+            top = {k: int(trial_number[mine][labels[mine] == k].max()) for k in classes}
+            train_of = np.array([trial_number[i] <= top[int(labels[i])] // 2 for i in mine])
+            trained = {int(k) for k in labels[mine[train_of]].tolist()}
+            if trained != set(classes) or train_of.all():
+                raise ConfigError(f"subject {s}: split 'half' needs trial numbers 1..n with n >= 2 for every grasp")
+            folds = [(mine[train_of], mine[~train_of])]
+        else:
+            folds = [(np.delete(mine, j), mine[j : j + 1]) for j in range(mine.size)]
+        for train, test in folds:
+            pca, table = fit_trajectory_models(labels[train], curves[train], last[train],
+                                               [angles[i] for i in train], classes, n_components,
+                                               pca_postures, gp)  # fmt: skip
+            for q in test:
+                out_subject.append(s)
+                out_true.append(int(labels[q]))
+                out_pred.append(predict_trial_prefixes(pca, table, time_s[q], angles[q], fractions, time_stretch,
+                                                       trajectory))  # fmt: skip
+    return TrajectoryEvaluation(fractions, classes, names, subjects, np.array(out_subject), np.array(out_true),
+                                np.stack(out_pred), description)  # fmt: skip

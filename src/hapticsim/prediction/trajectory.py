@@ -166,16 +166,15 @@ def fit_gp_table(
     if m != params.n_resample:
         raise ConfigError(f"curves have {m} points, GpParams.n_resample is {params.n_resample}")
     grasps = tuple(int(k) for k in grasps)
-    onehot = (labels[None, :] == np.asarray(grasps)[:, None]).astype(np.float64)  # (G, N)
-    counts = onehot.sum(axis=1)
-    if np.any(counts == 0):
-        missing = [k for k, c in zip(grasps, counts, strict=True) if c == 0]
+    members = [np.flatnonzero(labels == k) for k in grasps]
+    missing = [k for k, rows in zip(grasps, members, strict=True) if rows.size == 0]
+    if missing:
         raise ConfigError(f"no training trial for grasp(s) {missing}; grasps present: {sorted(set(labels.tolist()))}")
+    # Per-grasp mean and sample variance (two-pass) as plain reductions: a one-hot matrix product
+    # here went to multithreaded BLAS and was many times slower on a busy machine.
     flat = curves.reshape(n, m * p)
-    total = onehot @ flat
-    mu_flat = total / counts[:, None]
-    sq = onehot @ (flat * flat) - total * mu_flat
-    var_flat = np.where(counts[:, None] > 1, sq / np.maximum(counts[:, None] - 1, 1), 0.0)
+    mu_flat = np.stack([flat[rows].mean(axis=0) for rows in members])
+    var_flat = np.stack([flat[rows].var(axis=0, ddof=1) if rows.size > 1 else np.zeros(m * p) for rows in members])
     mu_arr = mu_flat.reshape(-1, m, p).transpose(0, 2, 1)  # (G, p, m)
     var_arr = np.maximum(var_flat.reshape(-1, m, p).transpose(0, 2, 1), params.variance_floor_deg2)
     prior = mu_arr.mean(axis=-1, keepdims=True)

@@ -10,6 +10,12 @@ read noise-free. Sensors are read from `sensordata` by indices computed once at 
 
 Joint torques of a simulated wearer (`hapticsim.human.wearer`) enter through `qfrc_applied`
 on the five MCP dofs, recomputed every physics substep (1 kHz).
+
+``sea_connected=False`` is the recording set-up of the glove experiment (Sec. III-B: "the SEA
+is disconnected from the linkage mechanism so that the wearer of the glove can freely move and
+the only restraint on their motion is the kinematic coupling" of Eq. 21): the five
+``<digit>_sea_link`` equalities are switched off, so the motors and springs no longer act on
+the fingers while the four-bar couplings and the potentiometers stay.
 """
 
 from __future__ import annotations
@@ -68,13 +74,17 @@ class GloveMujocoPlant:
     Args:
         control_dt_s: control period; a whole multiple of the 1 ms timestep.
         pot_rate_hz, pot_noise_deg: potentiometer sampling rate and uniform noise half-width.
+        sea_connected: False disconnects the SEAs from the fingers (see the module docstring).
     """
 
     def __init__(self, control_dt_s: float = 0.05, pot_rate_hz: float = POT_RATE_HZ,
-                 pot_noise_deg: float = POT_NOISE_DEG) -> None:
+                 pot_noise_deg: float = POT_NOISE_DEG, sea_connected: bool = True) -> None:
         self.model = mujoco.MjModel.from_xml_path(str(asset_path("rml_glove", "scene.xml")))
-        self.data = mujoco.MjData(self.model)
         m = self.model
+        self.sea_connected = bool(sea_connected)
+        if not self.sea_connected:  # eq_active0 is what every reset restores
+            m.eq_active0[[m.equality(f"{d}_sea_link").id for d in GLOVE_DIGITS]] = 0
+        self.data = mujoco.MjData(m)
         substeps = control_dt_s / m.opt.timestep
         if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
