@@ -139,3 +139,14 @@ def test_bench_bad_options_give_one_line_and_exit_2(extra, message, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
+
+
+def test_explorations_without_a_second_of_stable_force_are_not_adapted_on():
+    """MIN_STABLE_S: too short to settle -> invalid, counted, and Algorithm 3 leaves the FIS alone."""
+    short = ExplorationSetup(object="bulb", target_force_n=0.6, stage="fixed", max_steps=60)
+    run = explore(short, seed=0)
+    assert run.metrics["valid"] == 0.0 and run.metrics["stable_s"] < 1.0
+    runs, used = adaptive_session(short, seed=0, adapt=True, explorations=3)
+    assert all(p == MamdaniParams() for p in used)
+    long = explore(replace(short, max_steps=300), seed=0)
+    assert long.metrics["valid"] == 1.0

@@ -116,12 +116,15 @@ def path_velocity_mm_s(position_mm: np.ndarray, duration_s: float, stride: int =
 
 def _session_result(runs, used, want_signals: bool) -> TrialResult:
     metrics: dict[str, float] = {}
+    valid = [r for r in runs if r.metrics["valid"]]
     for key in ("sd_force_n", "mse_n2", "mean_force_n", "sd_force_raw_n"):
-        metrics[key] = float(np.mean([r.metrics[key] for r in runs]))
+        metrics[key] = float(np.mean([r.metrics[key] for r in valid])) if valid else math.nan
+    metrics["failed"] = float(len(runs) - len(valid))
     for j, (run, params) in enumerate(zip(runs, used), start=1):
-        metrics[f"sd_force_n_{j}"] = run.metrics["sd_force_n"]
-        metrics[f"mse_n2_{j}"] = run.metrics["mse_n2"]
-        metrics[f"mean_force_n_{j}"] = run.metrics["mean_force_n"]
+        ok = bool(run.metrics["valid"])
+        metrics[f"sd_force_n_{j}"] = run.metrics["sd_force_n"] if ok else math.nan
+        metrics[f"mse_n2_{j}"] = run.metrics["mse_n2"] if ok else math.nan
+        metrics[f"mean_force_n_{j}"] = run.metrics["mean_force_n"] if ok else math.nan
         metrics[f"close_small_{j}"] = params.output_centre("close_small")
     metrics["explorations"] = float(len(runs))
     metrics["lost"] = float(sum(r.metrics["lost"] for r in runs))
@@ -369,7 +372,7 @@ def summarize_table4(records) -> str:
             cell = [r for r in orecs if r["case"]["target"] == f]
             sd = metric_values(cell, "sd_force_n")
             mse = metric_values(cell, "mse_n2")
-            row.append(f"{np.mean(sd):.3f} / {np.mean(mse):.4f}" if cell else "-")
+            row.append(f"{np.mean(sd):.3f} / {np.mean(mse):.4f}" if sd.size else "-")
             if cell:
                 ours_avg[f][0].extend(sd)
                 ours_avg[f][1].extend(mse)
@@ -384,10 +387,13 @@ def summarize_table4(records) -> str:
     rows.append(["Avg. (paper, 25 objects)"] + ["{:.3f} / {:.4f}".format(*PAPER_TABLE4_AVG[f])
                                                 if f in PAPER_TABLE4_AVG else "-" for f in targets])
     lost = sum(r["metrics"]["lost"] for r in recs)
+    failed = sum(r["metrics"].get("failed", 0.0) for r in recs)
     n = sum(r["metrics"]["explorations"] for r in recs)
     return format_table(head, rows, title=(
-        "Table 4 layout: normal-force SD [N] / MSE [N^2], mean of the 9 explorations of each adaptive session "
-        f"(Algorithm 3), rising period excluded, 10-point smoothing (Algorithm 2); contact lost in {lost:g}/{n:g}"))
+        "Table 4 layout: normal-force SD [N] / MSE [N^2], mean over the explorations of each adaptive session "
+        "(Algorithm 3), rising period excluded, 10-point smoothing (Algorithm 2); "
+        f"{failed:g}/{n:g} explorations without 1 s of stable force left out; "
+        f"{lost:g}/{n:g} ended by losing contact"))
 
 
 def summarize_adaptive(records) -> str:
@@ -417,7 +423,7 @@ def summarize_adaptive(records) -> str:
 
 def fig5_selection(records) -> tuple[str | None, dict]:
     """The PID candidate with the lowest mean MSE on the training object, and per-law results."""
-    recs = _part(records, "fig5")
+    recs = [r for r in _part(records, "fig5") if r["metrics"].get("valid", 1.0)]
     by = group(recs, lambda r: (r["controller"], r["case"]["object"]))
     train = {law: np.mean(metric_values(rs, "mse_n2")) for (law, obj), rs in by.items()
              if obj == FIG5_TRAIN_OBJECT and law.startswith("pid:")}

@@ -50,6 +50,11 @@ SESSION_STEPS_MM = (0.35, 0.45, 0.55)
 #: Our stand-in for platform-b's 0/30/60 deg: the area explored, as a stage offset [mm].
 AREA_X_MM = (-8.0, 0.0, 8.0)
 FORCE_LAW_NAMES = ("fuzzy", "pid")
+#: An exploration counts (Table 4 averages, Algorithm 3) only with this much stable data [s]:
+#: one that never settles or ends within a second of settling (it started off the object,
+#: or slid off at once) has no stable data to speak of ("only the data when the force
+#: became stable were used", Sec. 4.1). Our rule; such runs are counted, not hidden.
+MIN_STABLE_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -99,7 +104,8 @@ class ExplorationSetup:
 class ExplorationRun:
     """What one exploration returns: Algorithm 2's statistics and the stored vectors.
 
-    `metrics` holds mean_force_n, sd_force_n, mse_n2 (smoothed, rising excluded),
+    `metrics` holds valid (at least MIN_STABLE_S of stable data), stable_s,
+    mean_force_n, sd_force_n, mse_n2 (smoothed, rising excluded),
     sd_force_raw_n (the same without smoothing), mean/sd velocity [mm/s], explored_mm
     (net distance along X_O), duration_s, settled, steps, end ("left", "lost", "steps").
     `signals` (if asked) are per-period arrays for Rerun.
@@ -175,7 +181,9 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     m = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=setup.smooth_window)
     raw = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=1)
     duration = float(time_s[steps - 1]) if steps else 0.0
-    metrics = {"mean_force_n": m.mean_force_n, "sd_force_n": m.sd_force_n, "mse_n2": m.mse_n2,
+    stable = m.samples if m.settled else 0
+    metrics = {"valid": float(stable * dt >= MIN_STABLE_S), "stable_s": stable * dt,
+               "mean_force_n": m.mean_force_n, "sd_force_n": m.sd_force_n, "mse_n2": m.mse_n2,
                "sd_force_raw_n": raw.sd_force_n, "mse_raw_n2": raw.mse_n2,
                "mean_velocity_mm_s": m.mean_velocity_mm_per_s, "sd_velocity_mm_s": m.sd_velocity_mm_per_s,
                "explored_mm": abs(x1 - x0), "duration_s": duration,
@@ -195,7 +203,8 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
     """Sec. 4.2's 9 explorations with Algorithm 3 between them (adapt=False: fixed FIS).
 
     Returns (runs, params_used): the ExplorationRun of each exploration and the
-    MamdaniParams each one ran with. Exploration j uses area AREA_X_MM[j // 3] and S_v
+    MamdaniParams each one ran with. Algorithm 3 adapts only after a valid exploration
+    (`MIN_STABLE_S`). Exploration j uses area AREA_X_MM[j // 3] and S_v
     drawn from SESSION_STEPS_MM by an rng seeded with `seed`.
     """
     import gymnasium as gym
@@ -217,7 +226,7 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
             run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, env=env)
             runs.append(run)
             used.append(params)
-            if adapt:
+            if adapt and run.metrics["valid"]:
                 m = run.metrics
                 params = adapt_params(params, setup.target_force_n, m["mean_force_n"], m["mse_n2"], m["sd_force_n"])
     finally:

@@ -563,7 +563,7 @@ def adaptive_shift(
     low_threshold_n: float = 0.05,
     high_threshold_n: float = 0.05,
     mse_threshold_n2: float = 0.005,
-    sd_threshold_n: float = 0.1,
+    sd_threshold_n: float = 0.2,
 ) -> float:
     """The shift of the "close" centres that Algorithm 3 of the exploration paper makes.
 
@@ -575,7 +575,10 @@ def adaptive_shift(
     with theta_1 / theta_2; Sec. 4.2's text says the right shift is for a mean "too much
     smaller than the target" and the left shift for one "too much larger", which is the
     signed reading used here (the literal abs() would shift left when the mean is close
-    to the target). The thresholds are our choices (the paper gives none).
+    to the target). The thresholds are our choices (the paper gives none): 0.05 N of mean
+    offset, an MSE of 0.005 N^2 (about the paper's Table 4 average), and a noise guard of
+    0.2 N SD, above the largest SD of Table 4 (0.13 N), so that only a run that went
+    wrong (lost contact, slipped off) is not adapted on.
     """
     values = {
         "target_n": target_n, "mean_force_n": mean_force_n, "mse_n2": mse_n2,
