@@ -538,11 +538,11 @@ def plot_finger_figure(args: argparse.Namespace):
     for contacts, colour in (("ours", "tab:green"), ("default", "tab:gray")):
         model, data = load("smooth_plate", default_contacts=contacts == "default")
         depth = calibrate_depth(model, data, 0.5)
-        r = slide(model, data, depth, 10.0, trace=True)
+        r = slide(model, data, depth, 20.0, trace=True)
         t = np.arange(len(r["force_n"])) * model.opt.timestep
         axes[1].plot(t, r["force_n"], color=colour, lw=0.8, label=f"{contacts} contacts: SD {r['sd']:.1e} N")
     axes[1].set(xlabel="time [s]", ylabel="normal force [N]",
-                title="smooth plate, constant depth, stage at 10 mm/s, no controller")
+                title="smooth plate, constant depth, stage at 20 mm/s, no controller")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     path = Path(args.figure)
