@@ -12,6 +12,8 @@ import os
 import sys
 from typing import Sequence
 
+from hapticsim.bench.options import positive_int
+
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
@@ -23,21 +25,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     """Options every grid-running command shares: seeds, jobs, results file, Rerun."""
-    parser.add_argument("--seeds", type=_positive_int, default=None,
+    parser.add_argument("--seeds", type=positive_int, default=None,
                         help="number of seeds per cell (seeds 0..N-1)")
-    parser.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
+    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help="parallel worker processes (default: all cores)")
     parser.add_argument("--out", default=None, metavar="FILE.jsonl",
                         help="results file, one JSON line per trial, appended as trials finish")

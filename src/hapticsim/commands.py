@@ -76,7 +76,7 @@ def calibrate_command(args: argparse.Namespace) -> int:
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    from hapticsim.cli import _positive_int
+    from hapticsim.bench.options import positive_int
     from hapticsim.controllers.nn import NnTrainConfig
 
     defaults = NnTrainConfig()
@@ -89,7 +89,7 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "<out>_data.npz; in the current directory when --out is in the package)")
     parser.add_argument("--controller", default=None, metavar="SPEC",
                         help="teacher that generates the data: fuzzy | fuzzy:PATH.json (default: fuzzy)")
-    parser.add_argument("--seeds", type=_positive_int, default=None,
+    parser.add_argument("--seeds", type=positive_int, default=None,
                         help="episode seeds per object and user when generating (default: 2)")
     parser.add_argument("--first-seed", type=int, default=None,
                         help="first episode seed (default: 1000, away from the bench's seeds 0..N-1)")
@@ -97,9 +97,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--users", default=None,
                         help="user presets, comma-separated (default: typical,elderly,novice)")
     parser.add_argument("--duration", type=float, default=None, help="round duration [s] (default: 30)")
-    parser.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
+    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help="parallel trials when generating (default: all cores)")
-    parser.add_argument("--epochs", type=_positive_int, default=defaults.epochs,
+    parser.add_argument("--epochs", type=positive_int, default=defaults.epochs,
                         help=f"training epochs (Table I: {defaults.epochs})")
     parser.add_argument("--seed", type=int, default=defaults.seed,
                         help="seed of the train/test split, initial weights and batch order "

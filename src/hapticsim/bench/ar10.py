@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials
 from hapticsim.errors import ConfigError
@@ -26,18 +27,6 @@ PAPER_NAMES = {"heuristic": "Model-Based", "fuzzy": "Fuzzy-based", "nn": "Neural
 DEFAULT_CONTROLLERS = ("heuristic", "fuzzy", "nn", "pid")
 SIGNAL_LABELS = {"force_n": ("thumb", "index", "middle"), "true_force_n": ("thumb", "index", "middle"),
                  "gains": ("thumb", "index", "middle")}
-
-
-def _csv(kind):
-    def parse(text: str) -> list:
-        items = [t.strip() for t in text.split(",") if t.strip()]
-        if not items:
-            raise argparse.ArgumentTypeError("expected a comma-separated list")
-        try:
-            return [kind(t) for t in items]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"bad value in {text!r}") from None
-    return parse
 
 
 def tracking_metrics(time_s: np.ndarray, force_ref_n: np.ndarray, thumb_n: np.ndarray,
@@ -112,18 +101,18 @@ class Ar10Bench:
         from hapticsim.human import USER_PRESETS
         from hapticsim.sim.ar10_plant import AR10_OBJECTS
 
-        parser.add_argument("--controllers", type=_csv(str), default=list(DEFAULT_CONTROLLERS),
+        parser.add_argument("--controllers", type=csv_list(str), default=list(DEFAULT_CONTROLLERS),
                             help=f"force controller specs (default: {','.join(DEFAULT_CONTROLLERS)}; "
                                  "'fuzzy:PATH.json' loads saved parameters)")
-        parser.add_argument("--objects", type=_csv(str), default=list(AR10_OBJECTS),
+        parser.add_argument("--objects", type=csv_list(str), default=list(AR10_OBJECTS),
                             help=f"objects (default: {','.join(AR10_OBJECTS)})")
-        parser.add_argument("--users", type=_csv(str), default=list(USER_PRESETS),
+        parser.add_argument("--users", type=csv_list(str), default=list(USER_PRESETS),
                             help=f"simulated user presets (default: all: {','.join(USER_PRESETS)})")
-        parser.add_argument("--targets", type=_csv(float), default=[0.8, 1.0, 1.2],
+        parser.add_argument("--targets", type=csv_list(float), default=[0.8, 1.0, 1.2],
                             help="force reference levels of the staircase in N (default: 0.8,1.0,1.2)")
         parser.add_argument("--duration", type=float, default=30.0,
                             help="round duration in s, split among the targets (default: 30)")
-        parser.add_argument("--finger-reference", type=_csv(str), default=["thumb"],
+        parser.add_argument("--finger-reference", type=csv_list(str), default=["thumb"],
                             help="how index/middle errors are referenced: thumb, share, literal "
                                  "(several to compare; default: thumb)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",

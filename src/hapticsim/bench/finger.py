@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials
 from hapticsim.errors import ConfigError
@@ -91,18 +92,6 @@ ADAPTIVE_TARGET_N = 0.6
 #: Rerun signals: the contact point in {O} (the trajectory) and on the tip in {E}.
 SIGNAL_LABELS = {"contact_position_mm": ("x_O", "y_O"), "contact_tip_mm": ("y_E", "z_E"),
                  "joint_rad": ("theta_1", "theta_2")}
-
-
-def _csv(kind):
-    def parse(text: str) -> list:
-        items = [t.strip() for t in text.split(",") if t.strip()]
-        if not items:
-            raise argparse.ArgumentTypeError("expected a comma-separated list")
-        try:
-            return [kind(t) for t in items]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"bad value in {text!r}") from None
-    return parse
 
 
 def path_velocity_mm_s(position_mm: np.ndarray, duration_s: float, stride: int = 10) -> float:
@@ -204,25 +193,25 @@ class FingerBench:
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         from hapticsim.sim.finger_plant import FINGER_OBJECTS, STAGE_MODES
 
-        parser.add_argument("--parts", type=_csv(str), default=list(PARTS),
+        parser.add_argument("--parts", type=csv_list(str), default=list(PARTS),
                             help=f"which experiments (default: all: {','.join(PARTS)})")
-        parser.add_argument("--objects", type=_csv(str), default=list(FINGER_OBJECTS),
+        parser.add_argument("--objects", type=csv_list(str), default=list(FINGER_OBJECTS),
                             help="objects of the Table 4 and adaptive parts (default: all 12)")
-        parser.add_argument("--targets", type=_csv(float), default=list(TABLE4_TARGETS_N),
+        parser.add_argument("--targets", type=csv_list(float), default=list(TABLE4_TARGETS_N),
                             help="target forces of Table 4 in N (default: 0.2,0.4,0.5,0.6,0.7)")
         parser.add_argument("--explorations", type=int, default=9,
                             help="explorations per Table 4 / adaptive session (default: 9, Sec. 4.2)")
         parser.add_argument("--stage", default="handheld", choices=None,
                             help=f"object motion: {', '.join(STAGE_MODES)} (default: handheld, Sec. 4.1)")
-        parser.add_argument("--table6-objects", type=_csv(str), default=list(TABLE6_OBJECTS),
+        parser.add_argument("--table6-objects", type=csv_list(str), default=list(TABLE6_OBJECTS),
                             help=f"objects of Table 6 (default: {','.join(TABLE6_OBJECTS)})")
-        parser.add_argument("--table6-targets", type=_csv(float), default=list(TABLE6_TARGETS_N),
+        parser.add_argument("--table6-targets", type=csv_list(float), default=list(TABLE6_TARGETS_N),
                             help="target forces of Table 6 in N (default: 0.2,0.4,0.6)")
-        parser.add_argument("--table6-steps", type=_csv(float), default=list(TABLE6_STEPS_MM),
+        parser.add_argument("--table6-steps", type=csv_list(float), default=list(TABLE6_STEPS_MM),
                             help="open-loop S_v values in mm (default: 0.15..0.95)")
-        parser.add_argument("--table6-velocities", type=_csv(float), default=list(TABLE6_VELOCITIES),
+        parser.add_argument("--table6-velocities", type=csv_list(float), default=list(TABLE6_VELOCITIES),
                             help="velocity-PID targets in mm/s (default: 2..10)")
-        parser.add_argument("--pid-grid", type=_csv(str), default=[f"{kp:g}/{ki:g}/{kd:g}" for kp, ki, kd in PID_GRID],
+        parser.add_argument("--pid-grid", type=csv_list(str), default=[f"{kp:g}/{ki:g}/{kd:g}" for kp, ki, kd in PID_GRID],
                             help="PID gain sets kp/ki/kd searched on the bulb for Fig. 5 (default: 12 sets, "
                                  "kp 1,2,4 x ki 1,4 x kd 0,0.02)")
         parser.add_argument("--max-steps", type=int, default=1000,

@@ -34,6 +34,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from hapticsim.bench.options import csv_list, positive_int
 from hapticsim.bench.report import format_table, group, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials
 from hapticsim.errors import ConfigError
@@ -46,28 +47,6 @@ SEA_ARM_M = 0.015
 #: Rows of the accuracy-vs-motion table.
 TABLE_PERCENTS: tuple[int, ...] = (10, 20, 25, 30, 40, 50, 60, 70, 75, 80, 90, 100)
 DIGITS = ("thumb", "index", "middle", "ring", "little")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def _csv(kind: Callable[[str], Any]) -> Callable[[str], list]:
-    def parse(text: str) -> list:
-        items = [t.strip() for t in text.split(",") if t.strip()]
-        if not items:
-            raise argparse.ArgumentTypeError("expected a comma-separated list")
-        try:
-            return [kind(t) for t in items]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"bad value in {text!r}") from None
-    return parse
 
 
 def _f(fraction: float) -> str:
@@ -276,30 +255,30 @@ class GloveBench:
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         from hapticsim.human.wearer import GLOVE_GRASP_NAMES
 
-        parser.add_argument("--parts", type=_csv(str), default=list(PARTS),
+        parser.add_argument("--parts", type=csv_list(str), default=list(PARTS),
                             help=f"what to run (default: {','.join(PARTS)})")
         parser.add_argument("--data-seed", type=int, default=0,
                             help="seed of the synthetic data sets (hust, glove, the assist's predictor; default 0); "
                                  "--seeds applies to the assist trials")
-        parser.add_argument("--hust-subjects", type=_positive_int, default=10,
+        parser.add_argument("--hust-subjects", type=positive_int, default=10,
                             help="subjects of the synthetic HUST-like set (default 10; HUST has 30)")
-        parser.add_argument("--hust-objects", type=_positive_int, default=3, help="objects per grasp (default 3)")
-        parser.add_argument("--hust-trials", type=_positive_int, default=3, help="trials per object (default 3)")
-        parser.add_argument("--glove-subjects", type=_positive_int, default=4,
+        parser.add_argument("--hust-objects", type=positive_int, default=3, help="objects per grasp (default 3)")
+        parser.add_argument("--hust-trials", type=positive_int, default=3, help="trials per object (default 3)")
+        parser.add_argument("--glove-subjects", type=positive_int, default=4,
                             help="simulated glove wearers (default 4, as the paper)")
-        parser.add_argument("--glove-objects", type=_positive_int, default=3, help="objects per grasp (default 3)")
-        parser.add_argument("--glove-trials", type=_positive_int, default=10,
+        parser.add_argument("--glove-objects", type=positive_int, default=3, help="objects per grasp (default 3)")
+        parser.add_argument("--glove-trials", type=positive_int, default=10,
                             help="trials per object (default 10, as the paper)")
         parser.add_argument("--glove-split", default="leave_one_out",
                             help="leave_one_out (default) or half (the paper's 5 training / 5 test trials)")
-        parser.add_argument("--grasps", type=_csv(str), default=list(GLOVE_GRASP_NAMES),
+        parser.add_argument("--grasps", type=csv_list(str), default=list(GLOVE_GRASP_NAMES),
                             help=f"assist grasps (default: {','.join(GLOVE_GRASP_NAMES)})")
-        parser.add_argument("--impairments", type=_csv(float), default=[0.3, 0.5, 0.7],
+        parser.add_argument("--impairments", type=csv_list(float), default=[0.3, 0.5, 0.7],
                             help="wearer impairments in [0, 1) for the assist (default 0.3,0.5,0.7)")
         parser.add_argument("--episode", type=float, default=3.0, help="assist episode length in s (default 3)")
         parser.add_argument("--completion-tol", type=float, default=10.0,
                             help="a grasp is complete once the mean MCP error is within this [deg] (default 10)")
-        parser.add_argument("--assist-train-trials", type=_positive_int, default=2,
+        parser.add_argument("--assist-train-trials", type=positive_int, default=2,
                             help="recordings per object of the healthy subject the assist's predictor "
                                  "is trained on (default 2)")
         parser.add_argument("--figures", default=None, metavar="DIR",
