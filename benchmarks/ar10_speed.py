@@ -17,17 +17,9 @@ import time
 
 import mujoco
 import numpy as np
+from timing import best_of
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def best_of(repeats: int, fn) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def raw_step_rate(plant, state: np.ndarray, steps: int, repeats: int) -> float:

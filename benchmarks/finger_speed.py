@@ -34,19 +34,11 @@ import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.exploration import FuzzyForceLaw, next_position
 from hapticsim.sensing.finger_kinematics import inverse_kinematics
 from hapticsim.sensing.ics import SOLVERS, IntrinsicContactSensor
+from timing import best_of
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 TARGET_N = 0.5
 EPISODE_STEP_MM = 0.15
-
-
-def best_of(repeats: int, fn) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def step_action(env: gym.Env, step_mm: float) -> float:
