@@ -150,3 +150,21 @@ def test_explorations_without_a_second_of_stable_force_are_not_adapted_on():
     assert all(p == MamdaniParams() for p in used)
     long = explore(replace(short, max_steps=300), seed=0)
     assert long.metrics["valid"] == 1.0
+
+
+def test_fidelity_summary_lists_ours_first_by_force_and_speed():
+    from hapticsim.bench.finger import FIDELITY_SPEEDS_MM_S, summarize_fidelity
+
+    def record(contacts, target, sd):
+        metrics = {}
+        for v in FIDELITY_SPEEDS_MM_S:
+            metrics.update({f"mean_n@{v:g}": target, f"sd_n@{v:g}": sd, f"sd_detrended_n@{v:g}": sd,
+                            f"lost@{v:g}": 0.0})
+        return {"status": "ok", "case": {"part": "fidelity", "contacts": contacts, "target": target},
+                "metrics": metrics}
+
+    text = summarize_fidelity([record("default", 0.2, 0.03), record("ours", 0.7, 4e-5), record("ours", 0.2, 5e-6)])
+    rows = [line.split("|")[1:3] for line in text.splitlines()[3:]]
+    assert [(c.strip(), f.strip()) for c, f in rows[::len(FIDELITY_SPEEDS_MM_S)]] == [
+        ("ours", "0.2"), ("ours", "0.7"), ("default", "0.2")]
+    assert "3.0e-02" in text and len(rows) == 3 * len(FIDELITY_SPEEDS_MM_S)

@@ -201,7 +201,7 @@ class FingerBench:
                             help="target forces of Table 4 in N (default: 0.2,0.4,0.5,0.6,0.7)")
         parser.add_argument("--explorations", type=int, default=9,
                             help="explorations per Table 4 / adaptive session (default: 9, Sec. 4.2)")
-        parser.add_argument("--stage", default="handheld", choices=None,
+        parser.add_argument("--stage", default="handheld",
                             help=f"object motion: {', '.join(STAGE_MODES)} (default: handheld, Sec. 4.1)")
         parser.add_argument("--table6-objects", type=csv_list(str), default=list(TABLE6_OBJECTS),
                             help=f"objects of Table 6 (default: {','.join(TABLE6_OBJECTS)})")
@@ -332,8 +332,8 @@ def _num(x: float, digits: int = 4) -> str:
 
 def summarize_fidelity(records) -> str:
     rows = []
-    for (contacts, f), recs in group(_part(records, "fidelity"),
-                                     lambda r: (r["case"]["contacts"], r["case"]["target"])).items():
+    groups = group(_part(records, "fidelity"), lambda r: (r["case"]["contacts"], r["case"]["target"]))
+    for (contacts, f), recs in sorted(groups.items(), key=lambda kv: (kv[0][0] != "ours", kv[0][1])):
         m = recs[0]["metrics"]
         for v in FIDELITY_SPEEDS_MM_S:
             if f"sd_n@{v:g}" in m:
