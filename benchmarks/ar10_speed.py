@@ -41,7 +41,7 @@ def contacts_in(plant) -> int:
 
 def timed_trial(obj: str) -> dict[str, float]:
     """`run_ar10_trial`'s loop (fuzzy, typical user, 30 s round), timed per phase."""
-    from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+    from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 
     t0 = time.perf_counter()
     params = Ar10TaskParams(targets_n=(0.8, 1.0, 1.2), round_duration_s=30.0, finger_reference="thumb")
@@ -61,8 +61,8 @@ def timed_trial(obj: str) -> dict[str, float]:
 
 
 def main() -> None:
-    from hapticsim.envs.ar10_task import Ar10TripodTask
-    from hapticsim.envs.ar10_tripod import Ar10TripodEnv
+    from hapticsim.systems.ar10.task import Ar10TripodTask
+    from hapticsim.systems.ar10.env import Ar10TripodEnv
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--objects", default="sphere,cube,cylinder")

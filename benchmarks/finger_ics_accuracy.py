@@ -38,8 +38,8 @@ import numpy as np
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.exploration import FuzzyForceLaw
 from hapticsim.sensing.ics import IntrinsicContactSensor
-from hapticsim.sim.finger_plant import FINGER_OBJECTS
-from hapticsim.sim.finger_truth import TipContactProbe, ft_site_in_tip_frame
+from hapticsim.systems.finger.plant import FINGER_OBJECTS
+from hapticsim.systems.finger.truth import TipContactProbe, ft_site_in_tip_frame
 
 MIN_FORCE_N = 0.2
 QUASI_STATIC = 0.02

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.sim.finger_fidelity import calibrate_depth, load, press, slide, static_force
+from hapticsim.systems.finger.fidelity import calibrate_depth, load, press, slide, static_force
 
 ASSETS = asset_path("finger2dof_mjcf")
 

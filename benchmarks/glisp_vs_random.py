@@ -1,10 +1,10 @@
-"""GLISp (hapticsim.controllers.glisp) against random search on synthetic preference problems.
+"""GLISp (hapticsim.tuning.glisp) against random search on synthetic preference problems.
 
 Each run asks a synthetic judge, never the function value: the judge compares the
 incumbent with the new sample (Eq. 17 of the AR10 paper) from the true cost, either
 exactly ("noiseless") or with probit noise ("probit 19 %": P(new better) =
 Phi((J_a - J_b) / (0.19 J_ref)), J_ref the mean of the two normalised costs, as the
-simulated user of hapticsim.controllers.preferences). Reported: the true cost of the
+simulated user of hapticsim.tuning.preferences). Reported: the true cost of the
 final incumbent after the budget of queries, median and interquartile range over seeds.
 Random search spends the same queries on uniform samples, each compared with its
 incumbent by the same judge.
@@ -39,8 +39,8 @@ from dataclasses import dataclass  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from hapticsim.controllers.glisp import GlispOptimizer, GlispSettings  # noqa: E402
-from hapticsim.controllers.preferences import probit_preference  # noqa: E402
+from hapticsim.tuning.glisp import GlispOptimizer, GlispSettings  # noqa: E402
+from hapticsim.tuning.preferences import probit_preference  # noqa: E402
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@
 
 Prints, for each digit, the coupling ratios at 10 MCP angles measured in MuJoCo while the
 motors ramp slowly through their ranges, beside the closed-form synthesis
-(`hapticsim.sim.linkage_design`); the largest equality residual over that motion; the raw
+(`hapticsim.systems.glove.linkage_design`); the largest equality residual over that motion; the raw
 ``mj_step`` rate; and 1e5 steps of random motor commands (NaN and MuJoCo warnings).
 ``--resynthesize`` also re-runs the optimiser (~3 min) and checks it reproduces `DESIGN_MM`.
 """
@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.sim import linkage_design as ld
+from hapticsim.systems.glove import linkage_design as ld
 
 DIGITS = ("thumb", "index", "middle", "ring", "little")
 

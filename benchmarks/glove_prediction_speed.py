@@ -5,7 +5,7 @@ trajectory-predictor update at 20 Hz (Sec. II-C, both time scalings; the matchin
 vectorised over the 33 grasps) and of one regression-predictor update (Eq. 5-9), best of N
 repeats, at a history of 1 s (20 samples) and at the 10 s cap (200 samples), against the
 50 ms sample period; and the offline cost of training (PCA + GP table of Eq. 10-13).
-`hapticsim bench glove` prints the same measurement (`hapticsim.bench.glove.update_timing`).
+`hapticsim bench glove` prints the same measurement (`hapticsim.systems.glove.bench.update_timing`).
 Timings are of this machine in this run (it may be shared).
 
 Run: python benchmarks/glove_prediction_speed.py [--repeats 20] [--threads 1]
@@ -31,7 +31,7 @@ def main() -> None:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", str(args.threads))
         os.environ.setdefault("OMP_NUM_THREADS", str(args.threads))
 
-    from hapticsim.bench.glove import best_update_times_ms, synthetic_stream
+    from hapticsim.systems.glove.bench import best_update_times_ms, synthetic_stream
     from hapticsim.prediction import TrajectoryParams
 
     rate_hz, history_cap = 20.0, 200

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import rerun_cli
-from hapticsim.bench.ar10 import tracking_metrics
-from hapticsim.envs.ar10_task import Ar10TaskParams, finger_references
+from hapticsim.systems.ar10.bench import tracking_metrics
+from hapticsim.systems.ar10.task import Ar10TaskParams, finger_references
 
 
 def test_tracking_metrics_on_a_known_signal():
@@ -84,7 +84,7 @@ def test_bench_bad_values_are_one_line(args, match):
 
 
 def test_default_bench_grid_is_the_documented_one():
-    from hapticsim.bench import load_system
+    from hapticsim.registry import load_system
     from hapticsim.cli import build_parser
 
     args = build_parser().parse_args(["bench", "ar10"])

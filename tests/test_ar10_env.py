@@ -11,7 +11,7 @@ import pytest
 from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
-from hapticsim.envs.ar10_tripod import Ar10TripodEnv
+from hapticsim.systems.ar10.env import Ar10TripodEnv
 
 FAST = dict(round_duration_s=1.0)
 

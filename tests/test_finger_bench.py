@@ -8,12 +8,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hapticsim.bench.finger import path_velocity_mm_s, summarize_finger
-from hapticsim.bench.finger_protocol import ExplorationSetup, adaptive_session, explore
+from hapticsim.systems.finger.bench import path_velocity_mm_s, summarize_finger
+from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
 from hapticsim.cli import main
 from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
 from hapticsim.errors import ConfigError
-from hapticsim.sim.finger_fidelity import calibrate_depth, load, slide
+from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 
 
 def test_exploration_is_deterministic_per_seed_and_crosses_the_object():
@@ -153,7 +153,7 @@ def test_explorations_without_a_second_of_stable_force_are_not_adapted_on():
 
 
 def test_fidelity_summary_lists_ours_first_by_force_and_speed():
-    from hapticsim.bench.finger import FIDELITY_SPEEDS_MM_S, summarize_fidelity
+    from hapticsim.systems.finger.bench import FIDELITY_SPEEDS_MM_S, summarize_fidelity
 
     def record(contacts, target, sd):
         metrics = {}

@@ -9,8 +9,8 @@ import pytest
 from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
-from hapticsim.envs.finger_explore import FingerExploreEnv
-from hapticsim.sim.finger_plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant, FtSensorParams
+from hapticsim.systems.finger.env import FingerExploreEnv
+from hapticsim.systems.finger.plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant, FtSensorParams
 
 FAST = dict(max_steps=50)
 

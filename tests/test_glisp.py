@@ -10,7 +10,7 @@ from scipy.special import ndtr
 from hapticsim.cli import build_parser, main
 from hapticsim.controllers import make_force_controller
 from hapticsim.controllers.fuzzy import FuzzyParams
-from hapticsim.controllers.glisp import (
+from hapticsim.tuning.glisp import (
     GlispOptimizer,
     GlispSettings,
     Surrogate,
@@ -20,12 +20,12 @@ from hapticsim.controllers.glisp import (
     rbf_values,
     solve_preference_qp,
 )
-from hapticsim.controllers.preferences import (
+from hapticsim.tuning.preferences import (
     InteractivePreference,
     SimulatedUserPreference,
     probit_preference,
 )
-from hapticsim.tuning import GlispSession, run_glisp_session, tune_command
+from hapticsim.tuning.session import GlispSession, run_glisp_session, tune_command
 
 
 # ----- the QP of Eq. 21 ----------------------------------------------------------------
@@ -416,7 +416,7 @@ def test_tune_glisp_ctrl_c_then_resume_continues_exactly(tmp_path, capsys):
 
 def test_tune_glisp_interrupt_keeps_the_session(tmp_path):
     config_args = build_parser().parse_args(["tune", "glisp", "--queries", "6"])
-    from hapticsim.tuning import _config_from_args
+    from hapticsim.tuning.session import _config_from_args
 
     session = GlispSession.start(_config_from_args(config_args, None))
 

@@ -13,7 +13,7 @@ import pytest
 from conftest import rerun_cli
 from hapticsim.errors import ConfigError
 from hapticsim.prediction.evaluate import TrajectoryEvaluation, confusion_counts, evaluate_trajectory
-from hapticsim.prediction.glove_experiment import (
+from hapticsim.systems.glove.experiment import (
     GLOVE_EXPANDED_NAMES,
     GLOVE_FEIX,
     PAPER_FIG_11_MEAN,
@@ -71,7 +71,7 @@ def test_glove_recordings_are_20_hz_potentiometer_samples_with_uniform_noise(tin
 
 def test_recording_glove_has_its_seas_disconnected():
     from hapticsim.human.wearer import SimulatedWearer
-    from hapticsim.sim.glove_plant import GloveMujocoPlant
+    from hapticsim.systems.glove.plant import GloveMujocoPlant
 
     for connected in (False, True):
         plant = GloveMujocoPlant(sea_connected=connected)
@@ -257,7 +257,7 @@ def test_bench_glove_bad_options_are_one_line(args, match, capsys):
 
 
 def test_default_bench_glove_grid():
-    from hapticsim.bench import load_system
+    from hapticsim.registry import load_system
     from hapticsim.cli import build_parser
 
     args = build_parser().parse_args(["bench", "glove"])

@@ -10,9 +10,9 @@ from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
-from hapticsim.envs.rml_glove import RmlGloveEnv
+from hapticsim.systems.glove.env import RmlGloveEnv
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer
-from hapticsim.sim.glove_plant import GloveFrame, GloveMujocoPlant
+from hapticsim.systems.glove.plant import GloveFrame, GloveMujocoPlant
 
 
 def test_gymnasium_env_checker():

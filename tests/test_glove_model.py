@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hapticsim.sim import linkage_design as ld
+from hapticsim.systems.glove import linkage_design as ld
 
 try:
     import hapticsim

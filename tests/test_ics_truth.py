@@ -20,8 +20,8 @@ import pytest
 
 from hapticsim.sensing.finger_kinematics import forward_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor, TipEllipsoid
-from hapticsim.sim.finger_plant import FingerMujocoPlant
-from hapticsim.sim.finger_truth import TipContactProbe, ft_site_in_tip_frame
+from hapticsim.systems.finger.plant import FingerMujocoPlant
+from hapticsim.systems.finger.truth import TipContactProbe, ft_site_in_tip_frame
 
 TARGET_N = 0.5
 #: Below this true normal force samples are not scored: 0.2 N is the bottom of the

@@ -26,8 +26,8 @@ from hapticsim.controllers.nn import (
     save_npz_atomic,
     train_nn,
 )
-from hapticsim.controllers.nn_data import DATA_FORMAT, NnDataConfig, NnDataset, generate_nn_dataset
-from hapticsim.envs.ar10_task import finger_references
+from hapticsim.systems.ar10.nn_data import DATA_FORMAT, NnDataConfig, NnDataset, generate_nn_dataset
+from hapticsim.systems.ar10.task import finger_references
 
 torch = pytest.importorskip("torch")
 

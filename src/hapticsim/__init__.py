@@ -11,7 +11,7 @@ except PackageNotFoundError:  # running from a source tree without installing
     __version__ = "0.0.0+unknown"
 
 from hapticsim.assets import asset_path  # noqa: E402
-from hapticsim.envs import register_envs  # noqa: E402
+from hapticsim.registry import register_envs  # noqa: E402
 
 register_envs()
 

@@ -44,7 +44,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     from hapticsim import __version__
-    from hapticsim.bench import SYSTEMS, load_system
+    from hapticsim.registry import SYSTEMS, load_system
 
     parser = _Parser(prog="hapticsim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"hapticsim {__version__}")
@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_calibrate_arguments(commands.add_parser("calibrate", help="calibrate a user's myocontrol (NMF)"))
     train_help = "train a learned controller (nn: the NN force controller of Sec. IV)"
     add_train_arguments(commands.add_parser("train", help=train_help, description=train_help))
-    from hapticsim.tuning import add_tune_arguments
+    from hapticsim.tuning.session import add_tune_arguments
 
     add_tune_arguments(commands.add_parser("tune", help="tune a controller from preferences (GLISp)"))
     for name, text in _LATER_COMMANDS.items():
@@ -78,7 +78,7 @@ _LATER_COMMANDS: dict[str, str] = {}
 
 
 def _run_bench(args: argparse.Namespace) -> int:
-    from hapticsim.bench import load_system
+    from hapticsim.registry import load_system
     from hapticsim.bench.runner import run_trials
     from hapticsim.recording import Recorder
 
@@ -130,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return calibrate_command(args)
         if args.command == "tune":
-            from hapticsim.tuning import tune_command
+            from hapticsim.tuning.session import tune_command
 
             return tune_command(args)
         if args.command == "train":

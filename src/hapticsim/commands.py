@@ -25,7 +25,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """Run one simulated trial and print its metrics."""
-    from hapticsim.bench.ar10 import SIGNAL_LABELS, run_ar10_trial
+    from hapticsim.systems.ar10.bench import SIGNAL_LABELS, run_ar10_trial
     from hapticsim.bench.figures import plot_tracking
     from hapticsim.bench.runner import make_trials
     from hapticsim.errors import ConfigError
@@ -145,7 +145,7 @@ def train_command(args: argparse.Namespace) -> int:
 
     from hapticsim.cli import EXIT_INTERRUPTED
     from hapticsim.controllers.nn import NnTrainConfig, train_nn
-    from hapticsim.controllers.nn_data import NnDataset, config_from_counts, generate_nn_dataset
+    from hapticsim.systems.ar10.nn_data import NnDataset, config_from_counts, generate_nn_dataset
 
     out = Path(args.out)
     for option, path in (("--out", out), ("--data-out", Path(args.data_out or out))):

@@ -1,23 +1,29 @@
-"""The one seam between tasks and what they control: the `Plant` protocol.
+"""The one seam between tasks and what they control: the generic `Plant` protocol.
 
-A plant is a MuJoCo simulation, a hardware device or a replayed recording. Every
-plant reads its sensors into the same frozen `SensorFrame`, so controllers and the
-simulated person never know which plant they run on (see DESIGN.md, "The one seam").
+A plant is a MuJoCo simulation, a hardware device or a replayed recording. Each system
+defines its own frozen frame type (what one synchronous read of its sensors holds) and
+command type (what its actuators are sent); a plant of that system, whatever its backend,
+reads the same frame and takes the same command, so controllers and tasks never know
+which plant they run on (docs/ARCHITECTURE.md).
+
+What only a simulator knows (true contact forces, object pose, true joint angles) is not
+in the frame: a simulating plant offers it through its `truth` attribute, a per-system
+`SimTruth` object, and every other plant sets `truth = None`. Metrics computed from truth
+are named as such and left out, not faked, when a plant has none.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
-#: Fingers that carry a force sensor in the AR10 tripod, in this order everywhere.
-TRIPOD_FINGERS: tuple[str, ...] = ("thumb", "index", "middle")
+FrameT = TypeVar("FrameT", covariant=True)
+CommandT = TypeVar("CommandT")
 
 
-def _readonly(array: np.ndarray) -> np.ndarray:
+def readonly_float_array(array: np.ndarray) -> np.ndarray:
     """A read-only float64 copy (a plain float64 ndarray is copied without conversion)."""
     if type(array) is np.ndarray and array.dtype == np.float64:
         array = array.copy()
@@ -28,73 +34,59 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class SensorFrame:
-    """One synchronous read of a hand's sensors.
+class PlantStatus:
+    """Health of a plant since its last reset.
 
     Attributes:
-        time_s: plant time of the read, seconds since reset.
-        fingertip_force_n: (3, 3) tared fingertip forces [N], rows thumb/index/middle,
-            columns the sensor's x, y, z axes.
-        joint_pos_rad: (n_J,) measured joint positions [rad].
-        faults: names of active faults (empty when healthy).
+        faults: names of active faults (empty when healthy), e.g. "physics_diverged",
+            "sensor_timeout", "end_of_recording".
+        warnings: simulator warnings (MuJoCo's instability and contact-overflow counters)
+            or driver warnings since reset.
+        overruns: control periods that took longer than `control_dt_s` (real-time plants).
     """
 
-    time_s: float
-    fingertip_force_n: np.ndarray
-    joint_pos_rad: np.ndarray
     faults: tuple[str, ...] = field(default=())
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "fingertip_force_n", _readonly(self.fingertip_force_n))
-        object.__setattr__(self, "joint_pos_rad", _readonly(self.joint_pos_rad))
-        if self.fingertip_force_n.shape != (len(TRIPOD_FINGERS), 3):
-            raise ValueError(
-                f"fingertip_force_n must have shape (3, 3), got {self.fingertip_force_n.shape}"
-            )
+    warnings: int = 0
+    overruns: int = 0
 
     @property
-    def force_magnitude_n(self) -> np.ndarray:
-        """|f_i| of Eq. 1 of the AR10 paper for thumb, index, middle [N] (read-only).
-
-        Computed on first use and kept: a frame is read several times per control period.
-        """
-        magnitude = self.__dict__.get("_force_magnitude_n")
-        if magnitude is None:
-            f = self.fingertip_force_n
-            magnitude = np.sqrt(np.sum(f * f, axis=1))
-            magnitude.setflags(write=False)
-            object.__setattr__(self, "_force_magnitude_n", magnitude)
-        return magnitude
-
-
-@dataclass(frozen=True)
-class HandCommand:
-    """Joint position references for the hand's servos [rad], shape (n_J,)."""
-
-    joint_ref_rad: np.ndarray
-
-    def __post_init__(self) -> None:
-        ref = _readonly(self.joint_ref_rad)
-        object.__setattr__(self, "joint_ref_rad", ref)
-        # math.isfinite over the few entries is several times cheaper than np.isfinite.
-        if not all(map(math.isfinite, ref.ravel().tolist())):
-            raise ValueError("joint_ref_rad contains NaN or inf")
+    def healthy(self) -> bool:
+        return not self.faults
 
 
 @runtime_checkable
-class Plant(Protocol):
-    """What every environment needs from the thing it controls."""
+class SimTruth(Protocol):
+    """Marker for what only a simulator knows; each system's plant defines the readings.
+
+    A `Plant` whose `truth` is not None promises a system-specific object here (e.g. the
+    AR10's `Ar10Truth`); tasks and metrics must work with `truth is None`.
+    """
+
+
+@runtime_checkable
+class Plant(Protocol[FrameT, CommandT]):
+    """What every task needs from the thing it controls, for one system's frame and command.
+
+    Attributes:
+        control_dt_s: the control period [s]: one `step` advances this much plant time.
+        truth: a `SimTruth` of the system when the plant simulates, else None.
+    """
 
     control_dt_s: float
+    truth: object | None
 
-    def reset(self, seed: int | None = None) -> SensorFrame:
+    def reset(self, seed: int | None = None) -> FrameT:
         """Go to the safe starting state and return the first frame."""
 
-    def apply(self, command: HandCommand) -> None:
-        """Set the command held until the next `step`."""
+    def apply(self, command: CommandT) -> CommandT:
+        """Set the command held until the next `step`; return what was actually sent
+        (after clamping to the actuators' ranges): that is what gets logged."""
 
-    def step(self) -> SensorFrame:
+    def step(self) -> FrameT:
         """Advance one control period and return the frame read at its end."""
+
+    def status(self) -> PlantStatus:
+        """Faults and warnings since the last reset."""
 
     def close(self) -> None:
         """Release resources; a hardware plant goes to its safe state."""

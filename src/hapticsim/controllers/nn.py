@@ -2,7 +2,7 @@
 
 A dense network maps X = [F_ref, f_T, f_I, f_M] [N] to the gains Y = [K_T, K_I, K_M]
 the fuzzy controller of Sec. III-A produced on the same inputs (Eq. 15), trained on
-data recorded from the simulated testbed (`hapticsim.controllers.nn_data`).
+data recorded from the simulated testbed (`hapticsim.systems.ar10.nn_data`).
 
 Network (Table I): 4 -> 64 -> 64 -> 3, ReLU after each hidden layer, a dense linear
 output; z_1 = W_1 x + b_1 (Eq. 27), z_2 = W_2 a_1 + b_2 (Eq. 28), y = W_out a_2 + b_out
@@ -42,7 +42,7 @@ from hapticsim.controllers.base import tripod_inputs
 if TYPE_CHECKING:  # pragma: no cover
     import torch
 
-    from hapticsim.controllers.nn_data import NnDataset
+    from hapticsim.systems.ar10.nn_data import NnDataset
 
 __all__ = [
     "NN_INPUTS",

@@ -6,7 +6,7 @@ generator and a loader for real recordings (`dataset`). Prediction core, pure nu
 prediction with Gaussian processes (Eq. 10-19 and Algorithm 1, `trajectory`) and the
 evaluation of Sec. III-A (Eq. 20, Table I, Fig. 6, `evaluate`). The glove experiment of
 Sec. III-B (recordings made in the MuJoCo glove model, Fig. 11) is
-`hapticsim.prediction.glove_experiment`; it needs MuJoCo, so it is not imported here.
+`hapticsim.systems.glove.experiment`; it needs MuJoCo, so it is not imported here.
 """
 
 from hapticsim.prediction.dataset import (

@@ -89,7 +89,7 @@ class Ar10RoundCost:
 
     def run(self, x: np.ndarray, seed: int) -> dict[str, float]:
         """Run one round with FuzzyParams.from_vector(x); returns the trial's metrics."""
-        from hapticsim.bench.ar10 import run_ar10_trial
+        from hapticsim.systems.ar10.bench import run_ar10_trial
         from hapticsim.bench.runner import make_trials
         from hapticsim.controllers.fuzzy import FuzzyParams
 

@@ -58,7 +58,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.sim.mujoco_io import sensor_slice
+from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 
 __all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "JointServoParams", "FingerFrame", "FingerTruth",

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.sim.mujoco_io import sensor_slice
+from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 
 #: Digit order of every per-digit array (actuator order of the MJCF).

@@ -80,7 +80,7 @@ class NnDataConfig:
         round_duration_s: length of each round [s] (Sec. V-A: 30 s).
         control_dt_s: control period [s] (Sec. V-A: 50 Hz).
         finger_reference: how the task references the index and middle errors
-            (see `hapticsim.envs.ar10_task.finger_references`).
+            (see `hapticsim.systems.ar10.task.finger_references`).
     """
 
     controller: str = "fuzzy"
@@ -94,9 +94,9 @@ class NnDataConfig:
 
     def __post_init__(self) -> None:
         from hapticsim.controllers import make_force_controller
-        from hapticsim.envs.ar10_task import FINGER_REFERENCE_MODES, Ar10TaskParams
+        from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES, Ar10TaskParams
         from hapticsim.human import user_preset
-        from hapticsim.sim.ar10_plant import AR10_OBJECTS
+        from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
         for name in ("objects", "users", "seeds"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
@@ -246,7 +246,7 @@ class _RecordingController:
 
 def run_data_trial(config: NnDataConfig, trial: NnDataTrial) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Run one trial with the teacher; returns (rows (n, 7) = [X, Y], in_round (n,), summary)."""
-    from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+    from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 
     params = Ar10TaskParams(targets_n=trial.targets_n, round_duration_s=config.round_duration_s,
                             control_dt_s=config.control_dt_s, finger_reference=config.finger_reference)

@@ -10,13 +10,13 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.errors import ConfigError
-from hapticsim.sim.mujoco_io import OffscreenCamera
+from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer, WearerParams
 from hapticsim.prediction.dataset import minimum_jerk
 from hapticsim.prediction.pca import fit_pca
 from hapticsim.prediction.trajectory import GpParams, TrajectoryParams, TrajectoryPredictor, fit_gp_table, \
     resample_normalized
-from hapticsim.sim.glove_plant import POT_NOISE_DEG, GloveMujocoPlant
+from hapticsim.systems.glove.plant import POT_NOISE_DEG, GloveMujocoPlant
 
 _GRASP_NUMBERS = tuple(range(len(GLOVE_GRASP_NAMES)))
 

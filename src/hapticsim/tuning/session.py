@@ -64,9 +64,9 @@ class TuneGlispConfig:
     finger_reference: str = "thumb"
 
     def __post_init__(self) -> None:
-        from hapticsim.envs.ar10_task import FINGER_REFERENCE_MODES
+        from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES
         from hapticsim.human import USER_PRESETS
-        from hapticsim.sim.ar10_plant import AR10_OBJECTS
+        from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
         object.__setattr__(self, "targets_n", tuple(float(t) for t in self.targets_n))
         if not (isinstance(self.queries, int) and self.queries >= 1):
@@ -99,7 +99,7 @@ class TuneGlispConfig:
         return cls(**data)
 
     def round_cost(self):
-        from hapticsim.controllers.preferences import Ar10RoundCost
+        from hapticsim.tuning.preferences import Ar10RoundCost
 
         return Ar10RoundCost(object_name=self.object_name, user=self.user, duration_s=self.duration_s,
                              targets_n=self.targets_n, finger_reference=self.finger_reference)
@@ -138,7 +138,7 @@ class GlispSession:
         """A new session; the first incumbent is the default FuzzyParams (the paper's
         "current fuzzy parameters" of the first round)."""
         from hapticsim.controllers.fuzzy import FuzzyParams
-        from hapticsim.controllers.glisp import GlispOptimizer, GlispSettings
+        from hapticsim.tuning.glisp import GlispOptimizer, GlispSettings
 
         settings = settings or GlispSettings(max_queries=config.queries)
         rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0]))
@@ -149,7 +149,7 @@ class GlispSession:
     @classmethod
     def load(cls, path: str | Path) -> GlispSession:
         from hapticsim.controllers.fuzzy import FuzzyParams
-        from hapticsim.controllers.glisp import GlispOptimizer
+        from hapticsim.tuning.glisp import GlispOptimizer
 
         path = Path(path)
         if not path.is_file():
@@ -299,7 +299,7 @@ class _RoundPresenter:
     (with `evaluate`, a stand-in cost replaces the AR10 rounds)."""
 
     def __init__(self, config: TuneGlispConfig, evaluate: Callable[[np.ndarray, int], float] | None = None) -> None:
-        from hapticsim.controllers.preferences import SimulatedUserPreference
+        from hapticsim.tuning.preferences import SimulatedUserPreference
 
         self.cost = config.round_cost()
         self.evaluate = evaluate
@@ -332,7 +332,7 @@ class _InteractiveWithCosts:
     """InteractivePreference whose rounds are simulated; exposes their costs."""
 
     def __init__(self, config: TuneGlispConfig, evaluate=None, input_fn=None, output_fn=None) -> None:
-        from hapticsim.controllers.preferences import InteractivePreference
+        from hapticsim.tuning.preferences import InteractivePreference
 
         self.presenter = _RoundPresenter(config, evaluate)
         self.inner = InteractivePreference(input_fn, output_fn, present=self.presenter)
@@ -353,7 +353,7 @@ class _InteractiveWithCosts:
 
 def make_source(config: TuneGlispConfig, interactive: bool, evaluate=None):
     """The answerer of a session: the simulated user, or the person at the terminal."""
-    from hapticsim.controllers.preferences import SimulatedUserPreference
+    from hapticsim.tuning.preferences import SimulatedUserPreference
 
     if interactive:
         return _InteractiveWithCosts(config, evaluate)

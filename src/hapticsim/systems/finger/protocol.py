@@ -117,7 +117,7 @@ class ExplorationRun:
 
 
 def _action(k: float, step_mm: float) -> np.ndarray:
-    from hapticsim.envs.finger_explore import K_MAX, STEP_RANGE_MM
+    from hapticsim.systems.finger.env import K_MAX, STEP_RANGE_MM
 
     lo, hi = STEP_RANGE_MM
     s = float(np.clip(step_mm, lo, hi))
@@ -129,7 +129,7 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     """One exploration of Algorithm 2 (see the module docstring); `env` may be reused."""
     import gymnasium as gym
 
-    import hapticsim.envs  # noqa: F401  (registers the envs)
+    import hapticsim.registry  # noqa: F401  (registers the envs)
 
     own_env = env is None
     if own_env:
@@ -209,7 +209,7 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
     """
     import gymnasium as gym
 
-    import hapticsim.envs  # noqa: F401
+    import hapticsim.registry  # noqa: F401
 
     if setup.force_law != "fuzzy":
         raise ConfigError("Algorithm 3 adapts the fuzzy controller; use force_law='fuzzy'")

@@ -40,8 +40,8 @@ from hapticsim.prediction.evaluate import EvaluationParams, TrajectoryEvaluation
 from hapticsim.prediction.pca import PcaModel, fit_pca
 from hapticsim.prediction.trajectory import GpParams, TrajectoryParams, TrajectoryPrediction, \
     TrajectoryPredictor, fit_gp_table, resample_normalized
-from hapticsim.sim.glove_plant import GLOVE_DIGITS, POT_NOISE_DEG, POT_RATE_HZ, GloveMujocoPlant
-from hapticsim.sim.linkage_design import EQ21_MCP_DIP, EQ21_MCP_PIP, THUMB_MCP_IP
+from hapticsim.systems.glove.plant import GLOVE_DIGITS, POT_NOISE_DEG, POT_RATE_HZ, GloveMujocoPlant
+from hapticsim.systems.glove.linkage_design import EQ21_MCP_DIP, EQ21_MCP_PIP, THUMB_MCP_IP
 
 __all__ = [
     "GLOVE_FEIX",
@@ -335,7 +335,7 @@ def generate_glove_dataset(
         f"SYNTHETIC glove recordings: {len(wanted)} of {p.n_subjects} simulated subjects x {len(p.grasps)} grasps x "
         f"{p.n_objects} objects x {p.n_trials} trials, MuJoCo RML glove (SEAs disconnected), MCP potentiometers at "
         f"{p.sample_rate_hz:g} Hz with U(-{p.pot_noise_deg:g}, {p.pot_noise_deg:g}) deg noise "
-        "(hapticsim.prediction.glove_experiment.generate_glove_dataset)"
+        "(hapticsim.systems.glove.experiment.generate_glove_dataset)"
     )
     return GloveDataset(tuple(trials), synthetic=True, description=description)
 

@@ -26,8 +26,8 @@ from hapticsim.controllers import (HeuristicParams, SynergyHandLaw, SynergyParam
 from hapticsim.controllers.fuzzy import RateEstimator
 from hapticsim.errors import ConfigError
 from hapticsim.human import SimulatedPerson, user_preset
-from hapticsim.plant import HandCommand, SensorFrame
-from hapticsim.sim.ar10_plant import AR10_OBJECTS, Ar10MujocoPlant
+from hapticsim.systems.ar10.frames import HandCommand, SensorFrame
+from hapticsim.systems.ar10.plant import AR10_OBJECTS, Ar10MujocoPlant
 
 #: How each finger's force error is referenced (see `finger_references`).
 FINGER_REFERENCE_MODES: tuple[str, ...] = ("thumb", "share", "literal")

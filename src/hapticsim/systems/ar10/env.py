@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
-from hapticsim.sim.mujoco_io import OffscreenCamera
+from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
+from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 
 ROLES = ("force_controller", "person")

@@ -78,7 +78,7 @@ def run_hust_subject(trial: Trial) -> TrialResult:
 
 def run_glove_subject(trial: Trial) -> TrialResult:
     """Sec. III-B for one simulated subject: record the glove trials in MuJoCo, then evaluate."""
-    from hapticsim.prediction.glove_experiment import GloveDatasetParams, GloveEvaluationParams, \
+    from hapticsim.systems.glove.experiment import GloveDatasetParams, GloveEvaluationParams, \
         evaluate_glove, generate_glove_dataset, glove_pca_spectrum
 
     case = trial.case_dict
@@ -108,7 +108,7 @@ def run_glove_subject(trial: Trial) -> TrialResult:
 @functools.lru_cache(maxsize=4)
 def _assist_predictor(seed: int, trials_per_object: int):
     """The assist's predictor, trained on glove subject 1's recordings (once per process)."""
-    from hapticsim.prediction.glove_experiment import GloveDatasetParams, generate_glove_dataset, \
+    from hapticsim.systems.glove.experiment import GloveDatasetParams, generate_glove_dataset, \
         train_glove_predictor
 
     data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
@@ -127,7 +127,7 @@ def run_assist_trial(trial: Trial, want_signals: bool) -> TrialResult:
     """
     from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
     from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer
-    from hapticsim.sim.glove_plant import GloveMujocoPlant
+    from hapticsim.systems.glove.plant import GloveMujocoPlant
 
     case = trial.case_dict
     assisted = trial.controller == "assisted"
@@ -402,7 +402,7 @@ def table_i_text(hust: list[dict]) -> str:
 
 def motion_table_text(hust: list[dict], glove: list[dict]) -> str:
     from hapticsim.prediction.evaluate import PAPER_TABLE_I
-    from hapticsim.prediction.glove_experiment import PAPER_GLOVE_ACCURACY
+    from hapticsim.systems.glove.experiment import PAPER_GLOVE_ACCURACY
 
     rows = []
     for pct in TABLE_PERCENTS:
@@ -430,7 +430,7 @@ def motion_table_text(hust: list[dict], glove: list[dict]) -> str:
 
 def glove_text(glove: list[dict]) -> str:
     from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-    from hapticsim.prediction.glove_experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
+    from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
         PAPER_GLOVE_ACCURACY
 
     n = int(sum(metric_values(glove, "n_trials")))
@@ -504,7 +504,7 @@ def write_figures(hust: list[dict], glove: list[dict], directory: Path) -> list[
     paper's Fig. 11) and accuracy vs motion (Fig. 6) as PNGs in ``directory``."""
     from hapticsim.bench.figures import plot_accuracy_vs_motion, plot_confusions
     from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-    from hapticsim.prediction.glove_experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD
+    from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD
 
     paths = []
     if hust:

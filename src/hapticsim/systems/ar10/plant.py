@@ -16,9 +16,9 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.sim.mujoco_io import sensor_slice
+from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
-from hapticsim.plant import TRIPOD_FINGERS, HandCommand, SensorFrame
+from hapticsim.systems.ar10.frames import TRIPOD_FINGERS, HandCommand, SensorFrame
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
 
 try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling

@@ -56,7 +56,7 @@ def tracking_metrics(time_s: np.ndarray, force_ref_n: np.ndarray, thumb_n: np.nd
 
 def run_ar10_trial(trial: Trial, want_signals: bool) -> TrialResult:
     """Run one trial of the protocol and return its metrics (and signals if asked)."""
-    from hapticsim.envs.ar10_task import Ar10TaskParams, Ar10TripodTask
+    from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 
     case = trial.case_dict
     params = Ar10TaskParams(targets_n=tuple(case["targets"]), round_duration_s=case["duration"],
@@ -99,7 +99,7 @@ class Ar10Bench:
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         from hapticsim.human import USER_PRESETS
-        from hapticsim.sim.ar10_plant import AR10_OBJECTS
+        from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
         parser.add_argument("--controllers", type=csv_list(str), default=list(DEFAULT_CONTROLLERS),
                             help=f"force controller specs (default: {','.join(DEFAULT_CONTROLLERS)}; "
@@ -122,9 +122,9 @@ class Ar10Bench:
 
     def build(self, args: argparse.Namespace):
         from hapticsim.controllers import make_force_controller
-        from hapticsim.envs.ar10_task import FINGER_REFERENCE_MODES, Ar10TaskParams
+        from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES, Ar10TaskParams
         from hapticsim.human import user_preset
-        from hapticsim.sim.ar10_plant import AR10_OBJECTS
+        from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
         for spec in args.controllers:
             make_force_controller(spec, 0.02)  # fails early, naming the valid specs

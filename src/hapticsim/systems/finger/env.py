@@ -11,11 +11,11 @@ from gymnasium import spaces
 
 from hapticsim.controllers.exploration import (NORMAL_ANGLE_METHODS, contact_detected, next_position,
                                                normal_angle_rad)
-from hapticsim.sim.mujoco_io import OffscreenCamera
+from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
 from hapticsim.sensing.finger_kinematics import FingerGeometry, forward_kinematics, inverse_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor
-from hapticsim.sim.finger_plant import (FINGER_OBJECTS, STAGE_MODES, FingerFrame, FingerMujocoPlant,
+from hapticsim.systems.finger.plant import (FINGER_OBJECTS, STAGE_MODES, FingerFrame, FingerMujocoPlant,
                                         JointServoParams)
 
 #: The most force the finger can push (exploration paper Sec. 4.1: "less than 1.1 N").

@@ -130,7 +130,7 @@ def _session_result(runs, used, want_signals: bool) -> TrialResult:
 
 
 def _fidelity_trial(case: dict) -> TrialResult:
-    from hapticsim.sim.finger_fidelity import calibrate_depth, load, slide
+    from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 
     model, data = load("smooth_plate", default_contacts=case["contacts"] == "default")
     depth = calibrate_depth(model, data, case["target"])
@@ -144,7 +144,7 @@ def _fidelity_trial(case: dict) -> TrialResult:
 
 def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
     """Run one trial of a part of the bench (see the module docstring)."""
-    from hapticsim.bench.finger_protocol import ExplorationSetup, adaptive_session, explore
+    from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
     from hapticsim.controllers.pid import PidGains
 
     case = trial.case_dict
@@ -191,7 +191,7 @@ class FingerBench:
     help: str = "2-DoF finger surface exploration (Tables 4, 6 and Fig. 5 of the exploration paper)"
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
-        from hapticsim.sim.finger_plant import FINGER_OBJECTS, STAGE_MODES
+        from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
 
         parser.add_argument("--parts", type=csv_list(str), default=list(PARTS),
                             help=f"which experiments (default: all: {','.join(PARTS)})")
@@ -227,8 +227,8 @@ class FingerBench:
         parser.set_defaults(seeds=1)
 
     def _validate(self, args: argparse.Namespace) -> None:
-        from hapticsim.envs.finger_explore import MAX_TARGET_FORCE_N
-        from hapticsim.sim.finger_plant import FINGER_OBJECTS, STAGE_MODES
+        from hapticsim.systems.finger.env import MAX_TARGET_FORCE_N
+        from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
 
         for part in args.parts:
             if part not in PARTS:
@@ -504,10 +504,10 @@ def plot_finger_figure(args: argparse.Namespace):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hapticsim.bench.finger_protocol import ExplorationSetup, explore
+    from hapticsim.systems.finger.protocol import ExplorationSetup, explore
     from hapticsim.bench.runner import read_results
     from hapticsim.controllers.pid import PidGains
-    from hapticsim.sim.finger_fidelity import calibrate_depth, load, slide
+    from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 
     best = None
     if args.out:

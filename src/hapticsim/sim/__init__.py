@@ -1,1 +1,0 @@
-"""MuJoCo plants: load a scene, step it, read named sensors by precomputed index."""
