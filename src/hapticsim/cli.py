@@ -44,7 +44,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     from hapticsim import __version__
-    from hapticsim.registry import SYSTEMS, load_system
+    from hapticsim.registry import SYSTEMS, load_run, load_system, systems_with
 
     parser = _Parser(prog="hapticsim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"hapticsim {__version__}")
@@ -58,9 +58,17 @@ def build_parser() -> argparse.ArgumentParser:
         _add_run_options(sub)
         system.add_arguments(sub)  # after the shared options, so its set_defaults win
 
-    from hapticsim.commands import add_calibrate_arguments, add_run_arguments, add_train_arguments
+    run = commands.add_parser("run", help="run one simulated trial of a system and show it")
+    run_systems = run.add_subparsers(dest="system", metavar="SYSTEM", parser_class=_Parser)
+    for name in systems_with("run"):
+        runner = load_run(name)
+        sub = run_systems.add_parser(name, help=runner.help, description=runner.help)
+        sub.add_argument("--rerun", default=None, metavar="FILE.rrd", help="save a Rerun recording")
+        sub.add_argument("--rerun-spawn", action="store_true", help="stream to a Rerun viewer")
+        runner.add_arguments(sub)
 
-    add_run_arguments(commands.add_parser("run", help="run one simulated trial and show it"))
+    from hapticsim.commands import add_calibrate_arguments, add_train_arguments
+
     add_calibrate_arguments(commands.add_parser("calibrate", help="calibrate a user's myocontrol (NMF)"))
     train_help = "train a learned controller (nn: the NN force controller of Sec. IV)"
     add_train_arguments(commands.add_parser("train", help=train_help, description=train_help))
@@ -122,9 +130,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 parser.error("bench needs a SYSTEM")
             return _run_bench(args)
         if args.command == "run":
-            from hapticsim.commands import run_command
+            if args.system is None:
+                parser.error("run needs a SYSTEM")
+            from hapticsim.registry import load_run
 
-            return run_command(args)
+            return load_run(args.system).run(args)
         if args.command == "calibrate":
             from hapticsim.commands import calibrate_command
 

@@ -10,6 +10,7 @@ or name the module in the id: ``gymnasium.make("hapticsim:hapticsim/AR10Tripod-v
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import Any
 
 import gymnasium
@@ -21,12 +22,12 @@ ENV_ENTRY_POINTS: dict[str, str] = {
     "hapticsim/RMLGlove-v0": "hapticsim.systems.glove.env:RmlGloveEnv",
 }
 
-#: system name -> module exposing BENCH (for `hapticsim bench`) and, where the system
-#: has one, RUN (for `hapticsim run`).
+#: system name -> its package; `<package>.bench` exposes BENCH (`hapticsim bench`) and
+#: `<package>.run` exposes RUN (`hapticsim run`).
 SYSTEMS: dict[str, str] = {
-    "ar10": "hapticsim.systems.ar10.bench",
-    "finger": "hapticsim.systems.finger.bench",
-    "glove": "hapticsim.systems.glove.bench",
+    "ar10": "hapticsim.systems.ar10",
+    "finger": "hapticsim.systems.finger",
+    "glove": "hapticsim.systems.glove",
 }
 
 
@@ -37,13 +38,23 @@ def register_envs() -> None:
             gymnasium.register(id=env_id, entry_point=entry_point)
 
 
-def system_module(name: str) -> Any:
-    """The bench module of a system; ValueError listing the valid names otherwise."""
+def system_module(name: str, part: str) -> Any:
+    """Module `part` ("bench" or "run") of a system; ValueError listing the valid names."""
     if name not in SYSTEMS:
         raise ValueError(f"unknown system {name!r}; valid: {', '.join(sorted(SYSTEMS))}")
-    return importlib.import_module(SYSTEMS[name])
+    return importlib.import_module(f"{SYSTEMS[name]}.{part}")
 
 
 def load_system(name: str) -> Any:
     """The BENCH object of a system (see `hapticsim.bench`)."""
-    return system_module(name).BENCH
+    return system_module(name, "bench").BENCH
+
+
+def systems_with(part: str) -> list[str]:
+    """Names of the systems that have module `part` ("bench" or "run"), sorted."""
+    return sorted(n for n in SYSTEMS if importlib.util.find_spec(f"{SYSTEMS[n]}.{part}") is not None)
+
+
+def load_run(name: str) -> Any:
+    """The RUN object of a system: `help`, `add_arguments(parser)`, `run(args) -> int`."""
+    return system_module(name, "run").RUN
