@@ -1,8 +1,9 @@
 """Rerun recording of trials: signals are buffered during a trial and sent as columns.
 
 One `rr.log` call costs about 100 us here while `send_columns` sends 10,000 points in
-about 2 ms, so envs and benches never log per step: they fill a `SignalBuffer` (a few
-list appends per step) and hand it to a `Recorder` when the trial ends.
+about 2 ms, so nothing logs per step: a bench trial returns its signals as arrays, and an
+env given ``recording="FILE.rrd"`` fills an `EpisodeRecording` (a few list appends per
+step) that sends each episode as columns when the next one starts or the env closes.
 
 Entity layout: ``<prefix>/<signal>`` for scalars (one entity per column of a
 multi-column signal, named by its labels), ``<prefix>/bodies/<name>`` for 3-D
@@ -136,3 +137,41 @@ class Recorder:
             self._stream.disconnect()
             self._stream = None
             self.enabled = False
+
+
+class EpisodeRecording:
+    """Per-episode Rerun logging for an env: ``<prefix>/episode_<k>/<signal>``.
+
+    `add(time_s, **signals)` buffers one step; `next_episode()` sends the buffered
+    episode (if any) and starts the next; `close()` sends the last one and closes the
+    file. With `path=None` every call is a no-op, so an env calls it unconditionally.
+    """
+
+    def __init__(self, path: str | Path | None, prefix: str,
+                 labels: dict[str, Sequence[str]] | None = None) -> None:
+        self.recorder = Recorder(path)
+        self.prefix = prefix
+        self.labels = dict(labels or {})
+        self.episode = -1
+        self.buffer = SignalBuffer(self.labels)
+
+    @property
+    def enabled(self) -> bool:
+        return self.recorder.enabled
+
+    def add(self, time_s: float, **signals: float | np.ndarray) -> None:
+        if self.recorder.enabled:
+            self.buffer.add(time_s, **signals)
+
+    def next_episode(self) -> None:
+        self._send()
+        self.episode += 1
+
+    def close(self) -> None:
+        self._send()
+        self.recorder.close()
+
+    def _send(self) -> None:
+        if self.recorder.enabled and len(self.buffer):
+            self.recorder.send_buffer(f"{self.prefix}/episode_{max(self.episode, 0)}", self.buffer)
+        self.buffer = SignalBuffer(self.labels)
