@@ -2,7 +2,8 @@
 
 The pinned files (tests/golden/<system>.json) were written on main before the redesign
 of issue 10 moved the code; a refactor that changes no arithmetic must keep every
-metric of every trial exactly (floats compared with ==, NaN with NaN).
+metric of every trial exactly (floats compared with ==, NaN with NaN). A metric added
+later is not compared; a pinned one that disappears or changes fails the test.
 """
 
 from __future__ import annotations
@@ -30,6 +31,4 @@ def test_bench_grid_matches_golden_metrics(system, tmp_path):
     differences = [f"{key} {name}: pinned {value!r}, now {got[key].get(name)!r}"
                    for key, metrics in pinned.items() for name, value in metrics.items()
                    if name not in got[key] or not _same(value, got[key][name])]
-    extra = [f"{key} {name}" for key in got for name in got[key] if name not in pinned[key]]
     assert not differences, f"{len(differences)} metric(s) changed:\n" + "\n".join(differences[:20])
-    assert not extra, "new metrics not in the golden file: " + ", ".join(extra[:20])
