@@ -71,20 +71,22 @@ def test_glove_recordings_are_20_hz_potentiometer_samples_with_uniform_noise(tin
 
 def test_recording_glove_has_its_seas_disconnected():
     from hapticsim.human.wearer import SimulatedWearer
+    from hapticsim.systems.glove.frames import GloveCommand
     from hapticsim.systems.glove.plant import GloveMujocoPlant
 
     for connected in (False, True):
-        plant = GloveMujocoPlant(sea_connected=connected)
-        plant.reset(seed=0)
         wearer = SimulatedWearer(0.0)
-        wearer.start("tripod", plant.true_mcp_rad(), duration_s=1.0)
+        plant = GloveMujocoPlant(sea_connected=connected, hand=wearer)
+        plant.reset(seed=0)
+        wearer.start("tripod", plant.truth.mcp_rad(), duration_s=1.0)
+        plant.apply(GloveCommand(np.zeros(5)))  # motors hold 0
         for _ in range(30):
-            frame = plant.step(np.zeros(5), wearer)  # motors hold 0
+            frame = plant.step()
         if connected:  # the spring pulls the finger back toward the motor
             assert np.abs(frame.sea_torque_nm).max() > 0.1
         else:  # no spring force: the finger reaches the target, the spring stays relaxed
             assert np.abs(frame.sea_torque_nm).max() < 0.01
-            np.testing.assert_array_less(np.abs(plant.true_mcp_rad() - wearer.target_rad), math.radians(2.0))
+            np.testing.assert_array_less(np.abs(plant.truth.mcp_rad() - wearer.target_rad), math.radians(2.0))
 
 
 def test_bad_glove_dataset_params_name_the_valid_choices():

@@ -12,7 +12,8 @@ import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
 from hapticsim.systems.glove.env import RmlGloveEnv
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer
-from hapticsim.systems.glove.plant import GloveFrame, GloveMujocoPlant
+from hapticsim.systems.glove.frames import GloveCommand, GloveFrame
+from hapticsim.systems.glove.plant import GloveMujocoPlant
 
 
 def test_gymnasium_env_checker():
@@ -125,8 +126,8 @@ def _random_steps(n):
         assert np.all(np.isfinite(obs)) and np.isfinite(reward)
         if truncated:
             env.reset()
-    assert np.all(np.abs(env.plant.true_mcp_rad()) < 2.0)
-    return env.plant.warnings()
+    assert np.all(np.abs(env.plant.truth.mcp_rad()) < 2.0)
+    return env.plant.status().warnings
 
 
 def test_2000_random_steps_are_stable():
@@ -146,8 +147,9 @@ def test_plant_frame_and_potentiometer_noise():
         frame.mcp_rad[0] = 1.0  # read-only
     errors = []
     for _ in range(40):
-        frame = plant.step(np.full(5, 0.5))
-        errors.append(frame.mcp_rad - plant.true_mcp_rad())
+        plant.apply(GloveCommand(np.full(5, 0.5)))
+        frame = plant.step()
+        errors.append(frame.mcp_rad - plant.truth.mcp_rad())
         assert frame.pot_sample_time_s == pytest.approx(frame.time_s)  # 20 Hz = one sample per 50 ms step
     errors = np.degrees(np.array(errors))
     assert np.abs(errors).max() <= 6.3 + 0.5  # U(-6.3, 6.3) plus motion within the sample
@@ -162,11 +164,13 @@ def test_healthy_wearer_reaches_every_grasp_and_impairment_falls_short():
         for name in GLOVE_GRASP_NAMES:
             frame = plant.reset(0)
             wearer = SimulatedWearer(impairment)
-            wearer.start(name, plant.true_mcp_rad(), duration_s=1.2)
+            plant.hand = wearer
+            wearer.start(name, plant.truth.mcp_rad(), duration_s=1.2)
             assist.reset()
             for _ in range(50):
-                frame = plant.step(assist.command(frame.motor_rad, frame.sea_rad, None, 0.0).u, wearer)
-            err = np.degrees(np.abs(plant.true_mcp_rad() - wearer.target_rad)).mean()
+                plant.apply(GloveCommand(assist.command(frame.motor_rad, frame.sea_rad, None, 0.0).u))
+                frame = plant.step()
+            err = np.degrees(np.abs(plant.truth.mcp_rad() - wearer.target_rad)).mean()
             if bound is None:
                 assert err > 8.0, name
             else:

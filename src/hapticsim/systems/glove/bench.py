@@ -7,15 +7,19 @@ JSON line each):
   per subject runs the leave-one-trial-out evaluation of both predictors (Eq. 20 noise, PCA
   Eq. 1-4, regression Eq. 5-9, trajectory Eq. 10-17). Printed: Table I beside the paper's and
   the accuracy against the percentage of motion completed (Fig. 6 layout).
-* ``glove``: Sec. III-B on recordings made in the MuJoCo glove model (`prediction.glove_experiment`:
+* ``glove``: Sec. III-B on recordings made in the MuJoCo glove model (`systems.glove.experiment`:
   SEAs disconnected, simulated healthy wearers, 20 Hz potentiometers with U(-6.3, 6.3) deg
   noise): one trial per subject records its trials and runs the trajectory predictor with
   5 PCs. Printed: accuracy at 25 / 75 / 100 % beside the paper's, and Fig. 11's 5x5 matrix.
 * ``assist``: the Eq. 22 shifting-authority assist (`controllers.assist`) against a transparent
   glove (``unassisted``: the motor follows the finger, w = 0) for impaired wearers, per grasp x
-  impairment x seed: time to completion (mean MCP error within ``--completion-tol``), final
-  posture error, peak interaction (SEA) torque and force. The assisted glove's w is the top
+  impairment x seed, through the one loop `systems.glove.loop.GloveAssistLoop`: time to
+  completion (mean true MCP error within ``--completion-tol``), final posture error (true and
+  measured), peak interaction (SEA) torque and force. The assisted glove's w is the top
   probability of a `GlovePredictor` trained on glove recordings of a healthy subject.
+
+Trial kinds are typed specs (`systems.glove.specs`) stored in `Trial.controller` as
+``predict_hust``, ``predict_glove``, ``assisted`` and ``unassisted``.
 
 Also: the trajectory predictor's time per update with all 33 grasps (one 20 Hz sample), and
 PNG figures (confusion matrices, accuracy vs motion) in ``--figures`` (written by `summarize`).
@@ -34,19 +38,35 @@ from typing import Any, Callable
 
 import numpy as np
 
+from hapticsim.bench.figures import plot_accuracy_vs_motion, plot_confusions
 from hapticsim.bench.options import csv_list, positive_int
 from hapticsim.bench.report import format_table, group, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials
+from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
 from hapticsim.errors import ConfigError
+from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer
+from hapticsim.prediction import SyntheticDatasetParams, TrajectoryParams, generate_dataset, run_evaluation
+from hapticsim.prediction.evaluate import PAPER_TABLE_I, SPLITS, EvaluationParams, train_models
+from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
+    PAPER_GLOVE_ACCURACY, GloveDatasetParams, GloveEvaluationParams, evaluate_glove, generate_glove_dataset, \
+    glove_pca_spectrum, train_glove_predictor
+from hapticsim.systems.glove.frames import GLOVE_DIGITS
+from hapticsim.systems.glove.loop import GloveAssistLoop
+from hapticsim.systems.glove.plant import GloveMujocoPlant
+from hapticsim.systems.glove.predictor import GlovePredictor
+from hapticsim.systems.glove.specs import ASSIST_MODES, AssistSpec, GlovePrediction, HustPrediction, \
+    parse_trial_spec
 
 PARTS: tuple[str, ...] = ("hust", "glove", "assist")
-ASSIST_MODES: tuple[str, ...] = ("unassisted", "assisted")
 #: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
 #: ``<digit>_sea_link`` anchor of assets/rml_glove): interaction force = SEA torque / arm.
 SEA_ARM_M = 0.015
 #: Rows of the accuracy-vs-motion table.
 TABLE_PERCENTS: tuple[int, ...] = (10, 20, 25, 30, 40, 50, 60, 70, 75, 80, 90, 100)
-DIGITS = ("thumb", "index", "middle", "ring", "little")
+DIGITS = GLOVE_DIGITS  # former name, kept importable
+#: Signals of an assist trial, in degrees per digit, and their column labels.
+SIGNAL_LABELS: dict[str, tuple[str, ...]] = {k: DIGITS for k in ("mcp_deg", "mcp_pot_deg", "target_deg",
+                                                                 "sea_deflection_deg", "motor_deg")}  # fmt: skip
 
 
 def _f(fraction: float) -> str:
@@ -56,8 +76,6 @@ def _f(fraction: float) -> str:
 # ----- trials --------------------------------------------------------------------------------
 def run_hust_subject(trial: Trial) -> TrialResult:
     """Sec. III-A for one subject of the synthetic HUST-like set (as in `run_evaluation`)."""
-    from hapticsim.prediction import SyntheticDatasetParams, run_evaluation
-
     case = trial.case_dict
     subject = int(case["subject"])
     data = SyntheticDatasetParams(n_subjects=subject, n_objects=case["objects"], n_trials=case["trials"])
@@ -78,9 +96,6 @@ def run_hust_subject(trial: Trial) -> TrialResult:
 
 def run_glove_subject(trial: Trial) -> TrialResult:
     """Sec. III-B for one simulated subject: record the glove trials in MuJoCo, then evaluate."""
-    from hapticsim.systems.glove.experiment import GloveDatasetParams, GloveEvaluationParams, \
-        evaluate_glove, generate_glove_dataset, glove_pca_spectrum
-
     case = trial.case_dict
     subject = int(case["subject"])
     params = GloveDatasetParams(n_subjects=subject, n_objects=case["objects"], n_trials=case["trials"])
@@ -106,77 +121,74 @@ def run_glove_subject(trial: Trial) -> TrialResult:
 
 
 @functools.lru_cache(maxsize=4)
-def _assist_predictor(seed: int, trials_per_object: int):
+def _assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
     """The assist's predictor, trained on glove subject 1's recordings (once per process)."""
-    from hapticsim.systems.glove.experiment import GloveDatasetParams, generate_glove_dataset, \
-        train_glove_predictor
-
     data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
                                   rng=np.random.default_rng(seed))  # fmt: skip
     return train_glove_predictor(data)
 
 
-def run_assist_trial(trial: Trial, want_signals: bool) -> TrialResult:
+def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool) -> TrialResult:
     """One reach of an impaired wearer in the glove (SEAs connected), assisted by Eq. 22 or not.
 
-    Per 20 Hz step: the predictor reads the potentiometers and gives P(grasp); the controller
-    commands u = w u_p + (1 - w) u_u (Eq. 22) with u_p toward the predicted grasp's MCP targets
-    and w its probability (``assisted``), or w = 0 and u_u = m + 1 x lpf(SEA deflection), a
-    glove that follows the finger (``unassisted``). The same seed gives both modes the same
-    wearer duration and sensor noise.
-    """
-    from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
-    from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer
-    from hapticsim.systems.glove.plant import GloveMujocoPlant
+    Per 20 Hz tick of `GloveAssistLoop`: the predictor reads the potentiometers and gives
+    P(grasp); the assist commands u = w u_p + (1 - w) u_u (Eq. 22) with u_p toward the
+    predicted grasp's MCP targets and w its probability (``assisted``), or w = 0 and
+    u_u = m + 1 x lpf(SEA deflection), a glove that follows the finger (``unassisted``). The
+    same seed gives both modes the same wearer duration and sensor noise.
 
+    Metrics from frames: peak SEA torque and force, mean w, whether the final prediction is
+    right, `measured_final_error_deg` (potentiometers at the last tick). From the plant's
+    `truth` (absent without one): `completed`, `completion_time_s` (mean true MCP error within
+    the tolerance, from motion onset) and `final_error_deg` (true MCP angles at the end).
+    """
     case = trial.case_dict
-    assisted = trial.controller == "assisted"
-    predictor = _assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
-    predictor.reset()
-    plant = GloveMujocoPlant(control_dt_s=0.05)
-    rng = np.random.default_rng(trial.seed)
-    frame = plant.reset(seed=int(rng.integers(2**31)))
     wearer = SimulatedWearer(float(case["impairment"]))
-    wearer.start(case["grasp"], plant.true_mcp_rad(), rng=rng, start_time_s=plant.time_s)
-    control = ShiftingAuthorityAssist(AssistParams(amplification=2.5 if assisted else 1.0, dt_s=plant.control_dt_s),
-                                      plant.ctrl_low, plant.ctrl_high)  # fmt: skip
+    plant = GloveMujocoPlant(control_dt_s=0.05, hand=wearer)
+    assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
+                                     plant.ctrl_low, plant.ctrl_high)  # fmt: skip
+    predictor = _assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
+    loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted)
+    rng = np.random.default_rng(trial.seed)
+    frame = loop.reset(seed=int(rng.integers(2**31)))
+    truth = plant.truth
+    wearer.start(case["grasp"], truth.mcp_rad(), rng=rng, start_time_s=frame.time_s)
     n = int(round(float(case["episode_s"]) / plant.control_dt_s))
     tol = float(case["completion_tol_deg"])
     time_s = np.zeros(n)
-    mcp, pot, target, sea, motor, torque = (np.zeros((n, 5)) for _ in range(6))
+    mcp, pot, sea, motor, torque = (np.zeros((n, 5)) for _ in range(5))
     w_log, predicted = np.zeros(n), np.zeros(n, dtype=np.int64)
     done_s = math.nan
     for i in range(n):
-        _, probs = predictor.update(frame.pot_sample_time_s, np.degrees(frame.mcp_rad))
-        k = int(np.argmax(probs))
-        w = float(probs[k]) if assisted else 0.0
-        command = control.command(frame.motor_rad, frame.sea_rad, GLOVE_TARGETS_RAD[k], w)
-        frame = plant.step(command.u, wearer)
-        time_s[i] = frame.time_s
-        mcp[i], pot[i], sea[i], motor[i] = plant.true_mcp_rad(), frame.mcp_rad, frame.sea_rad, frame.motor_rad
-        torque[i] = frame.sea_torque_nm
-        target[i], w_log[i], predicted[i] = wearer.target_rad, w, k
-        error_deg = float(np.degrees(np.abs(mcp[i] - wearer.target_rad)).mean())
-        if math.isnan(done_s) and error_deg <= tol:
-            done_s = frame.time_s - wearer.onset_s
+        tick = loop.step()
+        frame = tick.frame
+        time_s[i], pot[i], sea[i], motor[i] = frame.time_s, frame.mcp_rad, frame.sea_rad, frame.motor_rad
+        torque[i], w_log[i], predicted[i] = frame.sea_torque_nm, tick.w, tick.predicted
+        if truth is not None:
+            mcp[i] = truth.mcp_rad()
+            error_deg = float(np.degrees(np.abs(mcp[i] - wearer.target_rad)).mean())
+            if math.isnan(done_s) and error_deg <= tol:
+                done_s = frame.time_s - wearer.onset_s
     peak_nm = float(np.max(np.abs(torque)))
     metrics = {
-        "completed": float(not math.isnan(done_s)),
-        "completion_time_s": done_s,
-        "final_error_deg": float(np.degrees(np.abs(mcp[-1] - wearer.target_rad)).mean()),
         "peak_sea_torque_nm": peak_nm,
         "peak_force_n": peak_nm / SEA_ARM_M,
         "mean_w": float(w_log.mean()),
-        "prediction_correct": float(GLOVE_GRASP_NAMES[predicted[-1]] == case["grasp"]),
-        "warnings": float(plant.warnings()),
+        "prediction_correct": float(predictor.grasps[predicted[-1]] == case["grasp"]),
+        "measured_final_error_deg": float(np.degrees(np.abs(pot[-1] - wearer.target_rad)).mean()),
+        "warnings": float(plant.status().warnings),
     }
+    if truth is not None:
+        metrics.update(completed=float(not math.isnan(done_s)), completion_time_s=done_s,
+                       final_error_deg=float(np.degrees(np.abs(mcp[-1] - wearer.target_rad)).mean()))
     signals = None
     if want_signals:
-        signals = {"mcp_deg": np.degrees(mcp), "mcp_pot_deg": np.degrees(pot), "target_deg": np.degrees(target),
-                   "sea_deflection_deg": np.degrees(sea), "motor_deg": np.degrees(motor), "w": w_log,
-                   "predicted_grasp": predicted.astype(np.float64)}  # fmt: skip
-    labels = {k: DIGITS for k in ("mcp_deg", "mcp_pot_deg", "target_deg", "sea_deflection_deg", "motor_deg")}
-    return TrialResult(metrics, signals, time_s, labels)
+        target = np.broadcast_to(np.degrees(wearer.target_rad), (n, 5))
+        signals = {"mcp_pot_deg": np.degrees(pot), "target_deg": target, "sea_deflection_deg": np.degrees(sea),
+                   "motor_deg": np.degrees(motor), "w": w_log, "predicted_grasp": predicted.astype(np.float64)}
+        if truth is not None:
+            signals["mcp_deg"] = np.degrees(mcp)
+    return TrialResult(metrics, signals, time_s, SIGNAL_LABELS)
 
 
 def _one_blas_thread():
@@ -191,15 +203,14 @@ def _one_blas_thread():
 
 
 def run_glove_bench_trial(trial: Trial, want_signals: bool) -> TrialResult:
-    """The runner's entry point: dispatch on the trial's part (``trial.controller``)."""
+    """The runner's entry point: parse the trial's spec (``trial.controller``) once, dispatch on its type."""
+    spec = parse_trial_spec(trial.controller)
     with _one_blas_thread():
-        if trial.controller == "predict_hust":
+        if isinstance(spec, HustPrediction):
             return run_hust_subject(trial)
-        if trial.controller == "predict_glove":
+        if isinstance(spec, GlovePrediction):
             return run_glove_subject(trial)
-        if trial.controller in ASSIST_MODES:
-            return run_assist_trial(trial, want_signals)
-    raise ConfigError(f"unknown glove bench trial kind {trial.controller!r}")
+        return run_assist_trial(trial, spec, want_signals)
 
 
 # ----- the predictor's cost per update ---------------------------------------------------------
@@ -220,9 +231,6 @@ def best_update_times_ms(make_predictor: Callable[[], Any], time_s: np.ndarray, 
 def synthetic_stream(seed: int = 0, n: int = 200, rate_hz: float = 20.0):
     """Models trained on one synthetic HUST-like subject (all 33 grasps) and an ``n``-sample
     20 Hz stream to time them with: a held-out reach with Eq. 20 noise, then the grasp held."""
-    from hapticsim.prediction import SyntheticDatasetParams, generate_dataset
-    from hapticsim.prediction.evaluate import train_models
-
     data = generate_dataset(SyntheticDatasetParams(n_subjects=1), rng=np.random.default_rng(seed))
     test = data.trials[0]
     models = train_models(data.trials[1:])
@@ -236,8 +244,6 @@ def synthetic_stream(seed: int = 0, n: int = 200, rate_hz: float = 20.0):
 def update_timing(repeats: int = 3, history: int = 200, seed: int = 0) -> dict[str, float]:
     """Time per update of the trajectory predictor (scalar rho, Eq. 14-17; vectorised over the
     33 grasps) on a 20 Hz stream: at 1 s of history (20 samples) and at ``history`` samples."""
-    from hapticsim.prediction import TrajectoryParams
-
     with _one_blas_thread():  # as benchmarks/glove_prediction_speed.py (one BLAS thread by default)
         models, time_s, angles = synthetic_stream(seed, history)
         best = best_update_times_ms(
@@ -253,8 +259,6 @@ class GloveBench:
     help: str = "grasp prediction (Table I, Figs. 6 and 11) and Eq. 22 assist of the RML glove"
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
-        from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-
         parser.add_argument("--parts", type=csv_list(str), default=list(PARTS),
                             help=f"what to run (default: {','.join(PARTS)})")
         parser.add_argument("--data-seed", type=int, default=0,
@@ -287,9 +291,6 @@ class GloveBench:
         parser.set_defaults(seeds=3)
 
     def build(self, args: argparse.Namespace) -> tuple[list[Trial], Callable[[Trial, bool], TrialResult]]:
-        from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-        from hapticsim.prediction.evaluate import SPLITS
-
         bad = [p for p in args.parts if p not in PARTS]
         if bad or len(set(args.parts)) != len(args.parts):
             raise ConfigError(f"unknown or repeated part(s) {bad or args.parts}; valid: {', '.join(PARTS)}")
@@ -316,25 +317,25 @@ class GloveBench:
         if "glove" in args.parts:
             cases = [{"subject": s, "objects": args.glove_objects, "trials": args.glove_trials,
                       "split": args.glove_split} for s in range(1, args.glove_subjects + 1)]
-            trials += make_trials("glove", ["predict_glove"], cases, [args.data_seed])
+            trials += make_trials("glove", [str(GlovePrediction())], cases, [args.data_seed])
         if "hust" in args.parts:
             cases = [{"subject": s, "objects": args.hust_objects, "trials": args.hust_trials}
                      for s in range(1, args.hust_subjects + 1)]
-            trials += make_trials("glove", ["predict_hust"], cases, [args.data_seed])
+            trials += make_trials("glove", [str(HustPrediction())], cases, [args.data_seed])
         if "assist" in args.parts:
             cases = [{"grasp": g, "impairment": float(i), "episode_s": float(args.episode),
                       "completion_tol_deg": float(args.completion_tol), "predictor_seed": args.data_seed,
                       "train_trials": args.assist_train_trials}
                      for i in args.impairments for g in args.grasps]  # fmt: skip
-            trials += make_trials("glove", list(ASSIST_MODES), cases, range(args.seeds))
+            trials += make_trials("glove", [str(AssistSpec(False)), str(AssistSpec(True))], cases, range(args.seeds))
         return trials, run_glove_bench_trial
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
         """The tables (and, unless --no-figures, the PNGs, whose paths end the text)."""
         parts = ["Data: the HUST-like set and the glove recordings are SYNTHETIC (simulated subjects; the HUST "
                  "data and the paper's glove recordings are not available). See README, 'hapticsim bench glove'."]
-        hust = [r for r in records if r.get("controller") == "predict_hust" and r.get("status") == "ok"]
-        glove = [r for r in records if r.get("controller") == "predict_glove" and r.get("status") == "ok"]
+        hust = [r for r in records if r.get("controller") == str(HustPrediction()) and r.get("status") == "ok"]
+        glove = [r for r in records if r.get("controller") == str(GlovePrediction()) and r.get("status") == "ok"]
         assist = [r for r in records if r.get("controller") in ASSIST_MODES]
         if hust:
             parts.append(table_i_text(hust))
@@ -378,8 +379,6 @@ def _paper(mean: float, sd: float = math.nan) -> str:
 
 
 def table_i_text(hust: list[dict]) -> str:
-    from hapticsim.prediction.evaluate import PAPER_TABLE_I
-
     reg, traj = PAPER_TABLE_I["regression"], PAPER_TABLE_I["trajectory"]
     v = lambda name: metric_values(hust, name)  # noqa: E731
     n_subjects = len(hust)
@@ -401,9 +400,6 @@ def table_i_text(hust: list[dict]) -> str:
 
 
 def motion_table_text(hust: list[dict], glove: list[dict]) -> str:
-    from hapticsim.prediction.evaluate import PAPER_TABLE_I
-    from hapticsim.systems.glove.experiment import PAPER_GLOVE_ACCURACY
-
     rows = []
     for pct in TABLE_PERCENTS:
         f = _f(pct / 100)
@@ -429,10 +425,6 @@ def motion_table_text(hust: list[dict], glove: list[dict]) -> str:
 
 
 def glove_text(glove: list[dict]) -> str:
-    from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-    from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
-        PAPER_GLOVE_ACCURACY
-
     n = int(sum(metric_values(glove, "n_trials")))
     rows = []
     for f, (pm, ps) in PAPER_GLOVE_ACCURACY.items():
@@ -502,10 +494,6 @@ def assist_text(assist: list[dict]) -> str:
 def write_figures(hust: list[dict], glove: list[dict], directory: Path) -> list[str]:
     """Confusion matrices (33x33 HUST-like: regression and trajectory; 5x5 glove: ours and the
     paper's Fig. 11) and accuracy vs motion (Fig. 6) as PNGs in ``directory``."""
-    from hapticsim.bench.figures import plot_accuracy_vs_motion, plot_confusions
-    from hapticsim.human.wearer import GLOVE_GRASP_NAMES
-    from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD
-
     paths = []
     if hust:
         labels = [str(k) for k in range(1, 34)]
@@ -532,8 +520,6 @@ def write_figures(hust: list[dict], glove: list[dict], directory: Path) -> list[
                    "colorbar": "fraction of the true grasp's trials"}]  # fmt: skip
         paths.append(plot_confusions(panels, directory / "glove_confusion.png"))
     if hust or glove:
-        from hapticsim.prediction.evaluate import EvaluationParams
-
         fractions = EvaluationParams().fractions
         series = []
         for records, metric, label in ((hust, "traj_abs", "HUST-like, trajectory absolute"),

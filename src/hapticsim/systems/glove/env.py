@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -10,38 +11,15 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.errors import ConfigError
+from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer, WearerParams
 from hapticsim.mujoco_io import OffscreenCamera
-from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_TARGETS_RAD, SimulatedWearer, WearerParams
-from hapticsim.prediction.dataset import minimum_jerk
-from hapticsim.prediction.pca import fit_pca
-from hapticsim.prediction.trajectory import GpParams, TrajectoryParams, TrajectoryPredictor, fit_gp_table, \
-    resample_normalized
-from hapticsim.systems.glove.plant import POT_NOISE_DEG, GloveMujocoPlant
+from hapticsim.recording import EpisodeRecording
+from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand, GloveFrame
+from hapticsim.systems.glove.loop import GloveAssistLoop
+from hapticsim.systems.glove.plant import GloveMujocoPlant
+from hapticsim.systems.glove.predictor import make_glove_predictor
 
-_GRASP_NUMBERS = tuple(range(len(GLOVE_GRASP_NAMES)))
-
-
-def make_glove_predictor(seed: int = 0, trials_per_grasp: int = 5) -> TrajectoryPredictor:
-    """Trajectory predictor (Eq. 10-17 of the grasp-prediction paper) over MCP angles only, as in
-    the glove experiment of Sec. III-B, trained on **synthetic** glove recordings: per grasp
-    ``trials_per_grasp`` minimum-jerk reaches from the open hand, 1.0-1.6 s, 20 Hz, with the
-    potentiometer's U(-6.3, 6.3) deg noise. Labels are indices into `GLOVE_GRASP_NAMES`."""
-    rng = np.random.default_rng(seed)
-    gp = GpParams(n_resample=25)
-    labels, curves, finals = [], [], []
-    for k, target in enumerate(np.degrees(GLOVE_TARGETS_RAD)):
-        for _ in range(trials_per_grasp):
-            duration = rng.uniform(1.0, 1.6)
-            t = np.arange(0.0, duration + 1e-9, 0.05)
-            path = target * minimum_jerk(t / duration)[:, None]
-            path = path + rng.uniform(-POT_NOISE_DEG, POT_NOISE_DEG, path.shape)
-            labels.append(k)
-            curves.append(resample_normalized(t, path, gp.n_resample))
-            finals.append(path[-1])
-    pca = fit_pca(np.array(finals), 3)
-    table = fit_gp_table(np.stack(curves) @ pca.components, labels, _GRASP_NUMBERS, gp)
-    params = TrajectoryParams(measurement_variance_deg2=POT_NOISE_DEG**2 / 3.0, max_history=60)
-    return TrajectoryPredictor(table, pca, params)
+__all__ = ["RmlGloveEnv", "make_glove_predictor"]
 
 
 class RmlGloveEnv(gym.Env):
@@ -90,9 +68,11 @@ class RmlGloveEnv(gym.Env):
     | 14 | P(ventral) | 0 | 1 | 1 |
 
     ## Rewards
-    `reward = grasp + force`: grasp = -mean |q_mcp - q*| [rad] of the true MCP angles against
-    the intended grasp's targets; force = -`force_weight` * mean |tau_SEA| [N m], the spring
-    torque between glove and finger (the interaction force). Both terms are in `info`.
+    `reward = grasp + force`, from the frame only (as a real glove measures it): grasp =
+    -mean |q_pot - q*| [rad] of the MCP potentiometers against the intended grasp's targets;
+    force = -`force_weight` * mean |tau_SEA| [N m], the spring torque between glove and finger
+    (the interaction force). Both terms are in `info`; so is ``true_mcp_rad`` (the plant's
+    `truth`, absent when it has none).
 
     ## Starting State
     Keyframe `open` (hand straight, motors at 0); the wearer starts moving 0.1 s later with a
@@ -104,17 +84,20 @@ class RmlGloveEnv(gym.Env):
     ## Arguments
     grasp (None | "medium_cylinder" | "ring" | "tripod" | "quadpod" | "ventral"), impairment
     in [0, 1), observe_prediction (bool), episode_s, force_weight, render_mode
-    (None | "rgb_array"), width, height.
+    (None | "rgb_array"), width, height, recording (None | a Rerun ``.rrd`` path: per episode
+    ``glove/episode_<k>/`` the MCP potentiometers, the target, the SEA deflection and the motor
+    [rad] per digit, and with ``observe_prediction`` w and the predicted grasp's index).
 
     ## Version History
-    v0: first version.
+    v0: first version. Since issue 10 the grasp term of the reward reads the potentiometers
+    (it read the true MCP angles), and ``recording=`` exists.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, grasp: str | None = None, impairment: float = 0.5, observe_prediction: bool = False,
                  episode_s: float = 3.0, force_weight: float = 1.0, render_mode: str | None = None,
-                 width: int = 320, height: int = 240) -> None:
+                 width: int = 320, height: int = 240, recording: str | Path | None = None) -> None:
         if grasp is not None and grasp not in GLOVE_GRASP_NAMES:
             raise ConfigError(f"unknown grasp {grasp!r}; valid: None, {', '.join(GLOVE_GRASP_NAMES)}")
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -128,19 +111,25 @@ class RmlGloveEnv(gym.Env):
         self.grasp = grasp
         self.observe_prediction = bool(observe_prediction)
         self.force_weight = float(force_weight)
-        self.plant = GloveMujocoPlant(control_dt_s=0.05)
+        self.plant = GloveMujocoPlant(control_dt_s=0.05, hand=self.wearer)
+        self.loop = GloveAssistLoop(self.plant, make_glove_predictor() if self.observe_prediction else None)
         self.max_steps = int(round(episode_s / self.plant.control_dt_s))
-        self.predictor = make_glove_predictor() if self.observe_prediction else None
         self.render_mode = render_mode
         self._size = (height, width)
         self._renderer = None
+        self.recording = EpisodeRecording(recording, "glove", {k: GLOVE_DIGITS for k in (
+            "mcp_rad", "target_rad", "sea_rad", "motor_rad")})  # fmt: skip
         self.action_space = spaces.Box(-1.0, 1.0, (5,), np.float32)
         n = 15 if self.observe_prediction else 10
         low = np.array([-1.0] * 5 + [-1.0] * 5 + [0.0] * 5, dtype=np.float32)[:n]
         high = np.array([1.8] * 5 + [1.0] * 5 + [1.0] * 5, dtype=np.float32)[:n]
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self._probs = np.full(5, 0.2)
-        self._frame = self.plant.reset(0)
+        self._frame: GloveFrame = self.loop.reset(0)
+
+    @property
+    def predictor(self):
+        """The env's `GlovePredictor` (None unless ``observe_prediction``)."""
+        return self.loop.predictor
 
     # -- helpers ---------------------------------------------------------------------
     def action_to_motor_rad(self, action: np.ndarray) -> np.ndarray:
@@ -150,44 +139,46 @@ class RmlGloveEnv(gym.Env):
         a = 2.0 * (np.asarray(motor_rad) - self.plant.ctrl_low) / (self.plant.ctrl_high - self.plant.ctrl_low) - 1.0
         return np.clip(a, -1.0, 1.0).astype(np.float32)
 
-    def _update_prediction(self) -> None:
-        if self.predictor is None:
-            return
-        pred = self.predictor.update(self._frame.pot_sample_time_s, np.degrees(self._frame.mcp_rad))
-        score = pred.log_likelihood - np.max(pred.log_likelihood)
-        e = np.exp(score)
-        self._probs = e / e.sum()
-
     def _observation(self) -> np.ndarray:
         parts = [self._frame.mcp_rad, self._frame.sea_rad]
         if self.observe_prediction:
-            parts.append(self._probs)
+            parts.append(self.loop.probabilities)
         obs = np.concatenate(parts)
         return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
 
     def _info(self, **extra: Any) -> dict[str, Any]:
         info = {"time_s": self._frame.time_s, "grasp": self.wearer.grasp_name,
-                "target_mcp_rad": self.wearer.target_rad.copy(), "true_mcp_rad": self.plant.true_mcp_rad(),
-                "motor_rad": self._frame.motor_rad.copy(), "sea_torque_nm": self._frame.sea_torque_nm.copy()}
+                "target_mcp_rad": self.wearer.target_rad.copy(), "motor_rad": self._frame.motor_rad.copy(),
+                "sea_torque_nm": self._frame.sea_torque_nm.copy()}
+        if self.plant.truth is not None:
+            info["true_mcp_rad"] = self.plant.truth.mcp_rad()
         if self.observe_prediction:
-            k = int(np.argmax(self._probs))
-            info.update(grasp_probabilities=self._probs.copy(), predicted_grasp=GLOVE_GRASP_NAMES[k],
-                        predicted_target_mcp_rad=GLOVE_TARGETS_RAD[k].copy(), confidence=float(self._probs[k]))
+            k = self.loop.predicted
+            info.update(grasp_probabilities=self.loop.probabilities.copy(), predicted_grasp=GLOVE_GRASP_NAMES[k],
+                        predicted_target_mcp_rad=self.loop.predicted_target_rad.copy(),
+                        confidence=float(self.loop.probabilities[k]))
         info.update(extra)
         return info
+
+    def _record(self) -> None:
+        frame = self._frame
+        signals = dict(mcp_rad=frame.mcp_rad, target_rad=self.wearer.target_rad, sea_rad=frame.sea_rad,
+                       motor_rad=frame.motor_rad)
+        if self.observe_prediction:
+            k = self.loop.predicted
+            signals.update(w=float(self.loop.probabilities[k]), predicted_grasp=float(k))
+        self.recording.add(frame.time_s, **signals)
 
     # -- gym API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         plant_seed = int(self.np_random.integers(2**31))
         grasp = self.grasp or GLOVE_GRASP_NAMES[int(self.np_random.integers(len(GLOVE_GRASP_NAMES)))]
-        self._frame = self.plant.reset(plant_seed)
-        self.wearer.start(grasp, self.plant.true_mcp_rad(), rng=self.np_random, start_time_s=self.plant.time_s)
+        self._frame = self.loop.reset(plant_seed)
+        self.wearer.start(grasp, self.plant.truth.mcp_rad(), rng=self.np_random, start_time_s=self._frame.time_s)
         self._steps = 0
-        self._probs = np.full(5, 0.2)
-        if self.predictor is not None:
-            self.predictor.reset()
-            self._update_prediction()
+        self.recording.next_episode()
+        self._record()
         return self._observation(), self._info()
 
     def step(self, action):
@@ -195,10 +186,10 @@ class RmlGloveEnv(gym.Env):
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action contains NaN or inf: {action}")
         action = np.clip(action, -1.0, 1.0)
-        self._frame = self.plant.step(self.action_to_motor_rad(action), self.wearer)
+        self._frame = self.loop.step(GloveCommand(self.action_to_motor_rad(action))).frame
         self._steps += 1
-        self._update_prediction()
-        grasp_term = -float(np.mean(np.abs(self.plant.true_mcp_rad() - self.wearer.target_rad)))
+        self._record()
+        grasp_term = -float(np.mean(np.abs(self._frame.mcp_rad - self.wearer.target_rad)))
         force_term = -self.force_weight * float(np.mean(np.abs(self._frame.sea_torque_nm)))
         truncated = self._steps >= self.max_steps
         info = self._info(reward_grasp=grasp_term, reward_force=force_term)
@@ -210,9 +201,10 @@ class RmlGloveEnv(gym.Env):
         if self._renderer is None:
             self._renderer = OffscreenCamera(self.plant.model, *self._size, distance=0.4,
                                              azimuth=150.0, elevation=-25.0)
-        return self._renderer.render(self.plant.data, self.plant.palm_pos_m() + np.array([0.06, 0.0, 0.0]))
+        return self._renderer.render(self.plant.data, self.plant.truth.palm_pos_m() + np.array([0.06, 0.0, 0.0]))
 
     def close(self):
+        self.recording.close()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

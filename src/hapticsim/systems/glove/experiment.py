@@ -38,10 +38,11 @@ from hapticsim.human.wearer import GLOVE_GRASP_NAMES, GLOVE_GRASPS, MOTOR_RANGE_
     WearerParams, glove_mcp_target_rad
 from hapticsim.prediction.evaluate import EvaluationParams, TrajectoryEvaluation, evaluate_trajectory
 from hapticsim.prediction.pca import PcaModel, fit_pca
-from hapticsim.prediction.trajectory import GpParams, TrajectoryParams, TrajectoryPrediction, \
-    TrajectoryPredictor, fit_gp_table, resample_normalized
-from hapticsim.systems.glove.plant import GLOVE_DIGITS, POT_NOISE_DEG, POT_RATE_HZ, GloveMujocoPlant
-from hapticsim.systems.glove.linkage_design import EQ21_MCP_DIP, EQ21_MCP_PIP, THUMB_MCP_IP
+from hapticsim.prediction.trajectory import GpParams, TrajectoryParams
+from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand
+from hapticsim.systems.glove.loop import GloveAssistLoop
+from hapticsim.systems.glove.plant import POT_NOISE_DEG, POT_RATE_HZ, GloveMujocoPlant
+from hapticsim.systems.glove.predictor import GlovePredictor, expand_eq21, fit_glove_predictor
 
 __all__ = [
     "GLOVE_FEIX",
@@ -94,21 +95,6 @@ PAPER_FIG_11_SD = np.array([
 ])  # fmt: skip
 for _a in (PAPER_FIG_11_MEAN, PAPER_FIG_11_SD):
     _a.setflags(write=False)
-
-_EXPAND = np.zeros((14, 5))
-_EXPAND[0, 0], _EXPAND[1, 0] = 1.0, 1.0 / THUMB_MCP_IP
-for _i in range(4):
-    _EXPAND[2 + 3 * _i : 5 + 3 * _i, 1 + _i] = (1.0, 1.0 / EQ21_MCP_PIP, 1.0 / EQ21_MCP_DIP)
-
-
-def expand_eq21(mcp_deg: np.ndarray) -> np.ndarray:
-    """Five MCP angles (last axis, `GLOVE_DIGITS` order) -> the 14 glove-coupled joint angles of
-    `GLOVE_EXPANDED_NAMES` by Eq. 21 (PIP = MCP / 1.02, DIP = MCP / 1.15; thumb IP = MCP / 1.167)."""
-    a = np.asarray(mcp_deg, dtype=np.float64)
-    if a.shape[-1] != 5:
-        raise ConfigError(f"expected 5 MCP angles on the last axis, got shape {a.shape}")
-    return a @ _EXPAND.T
-
 
 @dataclass(frozen=True)
 class GloveDatasetParams:
@@ -254,25 +240,26 @@ class GloveDataset:
         return len(self.trials)
 
 
-def _record(plant, wearer: SimulatedWearer, p: GloveDatasetParams, grasp: str, target_deg: np.ndarray,
-            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _record(loop: GloveAssistLoop, wearer: SimulatedWearer, p: GloveDatasetParams, grasp: str,
+            target_deg: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run one reach in the plant; the potentiometer samples from the motion onset to its end."""
-    plant.reset(seed=int(rng.integers(2**31)))
+    frame = loop.reset(seed=int(rng.integers(2**31)))
+    truth = loop.plant.truth
     phase_s = float(rng.uniform(0.0, 1.0 / p.sample_rate_hz))
-    wearer.start(grasp, plant.true_mcp_rad(), rng=rng, start_time_s=plant.time_s + phase_s,
+    wearer.start(grasp, truth.mcp_rad(), rng=rng, start_time_s=frame.time_s + phase_s,
                  target_rad=np.radians(target_deg))  # fmt: skip
     path_end_s = wearer.onset_s + wearer.duration_s
-    motors = np.zeros(5)
+    motors = GloveCommand(np.zeros(5))
     settle_rad_s = math.radians(p.settle_speed_deg_s)
     times, pots, trues = [], [], []
     while True:
-        frame = plant.step(motors, wearer)
+        frame = loop.step(motors).frame
         t = frame.pot_sample_time_s
         if t >= wearer.onset_s - 1e-9:
             times.append(t)
             pots.append(frame.mcp_rad)
-            trues.append(plant.true_mcp_rad())
-        if t >= path_end_s - 1e-9 and (np.max(np.abs(plant.true_mcp_vel_rad_s())) < settle_rad_s
+            trues.append(truth.mcp_rad())
+        if t >= path_end_s - 1e-9 and (np.max(np.abs(truth.mcp_vel_rad_s())) < settle_rad_s
                                        or t >= path_end_s + p.max_settle_s - 1e-9):  # fmt: skip
             break
     time_s = np.array(times)
@@ -304,6 +291,7 @@ def generate_glove_dataset(
     low, high = np.array(MOTOR_RANGE_DEG).T
     plant = GloveMujocoPlant(control_dt_s=1.0 / p.sample_rate_hz, pot_rate_hz=p.sample_rate_hz,
                              pot_noise_deg=p.pot_noise_deg, sea_connected=False)  # fmt: skip
+    loop = GloveAssistLoop(plant)
     trials: list[GloveTrial] = []
     for s_index, s_rng in enumerate(subjects_rng.spawn(p.n_subjects)):
         subject = s_index + 1
@@ -317,6 +305,7 @@ def generate_glove_dataset(
             w, kp_nm_per_rad=w.kp_nm_per_rad * gain, tau_max_nm=w.tau_max_nm * gain,
             duration_s=(w.duration_s[0] * speed, w.duration_s[1] * speed))  # fmt: skip
         wearer = SimulatedWearer(p.impairment, wearer_params)
+        plant.hand = wearer
         grasp_rngs = s_rng.spawn(n_all)
         for g_index, name in enumerate(GLOVE_GRASP_NAMES):
             if name not in p.grasps:
@@ -328,7 +317,7 @@ def generate_glove_dataset(
                 for rep in range(p.n_trials):
                     offset = subject_offset + style + object_offsets[g_index, obj]
                     target = np.clip(nominal + offset + g_rng.normal(0.0, p.trial_offset_sd_deg, 5), low, high)
-                    time_s, pot, true = _record(plant, wearer, p, name, target, g_rng)
+                    time_s, pot, true = _record(loop, wearer, p, name, target, g_rng)
                     trials.append(GloveTrial(subject, name, obj + 1, rep + 1, time_s, pot, true, target,
                                              wearer.duration_s))  # fmt: skip
     description = (
@@ -394,28 +383,6 @@ def glove_pca_spectrum(dataset: GloveDataset, eq21_expansion: bool = True) -> Pc
     return fit_pca(finals, finals.shape[1])
 
 
-class GlovePredictor:
-    """Streaming trajectory prediction on the glove's five MCP readings: `update` expands them
-    by Eq. 21 (when trained so), runs `TrajectoryPredictor` (Eq. 14-17) and returns the
-    prediction with P(grasp) = softmax of the L'_k (the confidence w of Eq. 22 is its top value).
-    Classes are indices into ``grasps``."""
-
-    def __init__(self, predictor: TrajectoryPredictor, grasps: tuple[str, ...], eq21_expansion: bool) -> None:
-        self.predictor = predictor
-        self.grasps = grasps
-        self.eq21_expansion = eq21_expansion
-
-    def reset(self) -> None:
-        self.predictor.reset()
-
-    def update(self, time_s: float, mcp_deg: np.ndarray) -> tuple[TrajectoryPrediction, np.ndarray]:
-        a = np.asarray(mcp_deg, dtype=np.float64)
-        out = self.predictor.update(time_s, expand_eq21(a) if self.eq21_expansion else a)
-        score = out.log_likelihood - np.max(out.log_likelihood)
-        e = np.exp(score)
-        return out, e / e.sum()
-
-
 def train_glove_predictor(dataset: GloveDataset, params: GloveEvaluationParams = GloveEvaluationParams(),
                           max_history: int = 60) -> GlovePredictor:  # fmt: skip
     """A `GlovePredictor` trained on every trial of ``dataset`` (PCA of Eq. 1-4 on the final
@@ -423,9 +390,6 @@ def train_glove_predictor(dataset: GloveDataset, params: GloveEvaluationParams =
     grasps = dataset.grasps
     labels = np.array([grasps.index(t.grasp) for t in dataset.trials])
     angles = [_angles(t, params.eq21_expansion) for t in dataset.trials]
-    pca = fit_pca(np.stack([a[-1] for a in angles]), params.n_components)
-    curves = np.stack([resample_normalized(t.time_s, a, params.gp.n_resample)
-                       for t, a in zip(dataset.trials, angles, strict=True)])  # fmt: skip
-    table = fit_gp_table(curves @ pca.components, labels, tuple(range(len(grasps))), params.gp)
     trajectory = dataclasses.replace(params.trajectory, max_history=max_history)
-    return GlovePredictor(TrajectoryPredictor(table, pca, trajectory), grasps, params.eq21_expansion)
+    return fit_glove_predictor([t.time_s for t in dataset.trials], angles, labels, grasps, params.n_components,
+                               params.gp, trajectory, params.eq21_expansion)

@@ -1,5 +1,5 @@
-"""The RML glove on a user's hand (assets/rml_glove) as a plant: MuJoCo physics behind a
-`GloveFrame` seam.
+"""The RML glove on a user's hand (assets/rml_glove) as a plant: MuJoCo physics behind the
+`Plant[GloveFrame, GloveCommand]` seam (`hapticsim.plant`, `systems/glove/frames.py`).
 
 Hardware of Sec. III-B of the grasp-prediction paper: one series elastic actuator (SEA) per
 digit drives the coupled MCP/PIP/DIP chain (Eq. 21 coupling, built into the MJCF), and a
@@ -8,8 +8,11 @@ is sampled at 20 Hz and held between samples, with U(-6.3, 6.3) deg noise added 
 sample (the paper's stated accuracy). Motor positions and SEA deflections (encoders) are
 read noise-free. Sensors are read from `sensordata` by indices computed once at load time.
 
-Joint torques of a simulated wearer (`hapticsim.human.wearer`) enter through `qfrc_applied`
-on the five MCP dofs, recomputed every physics substep (1 kHz).
+The hand inside the glove is a `HandTorqueSource` given at construction (``hand=``, e.g. a
+`hapticsim.human.wearer.SimulatedWearer`; it may be replaced between episodes through the
+`hand` attribute): its joint torques enter through `qfrc_applied` on the five MCP dofs,
+recomputed every physics substep (1 kHz). ``hand=None`` is a passive hand. True MCP angles
+and speeds are `truth` (`MujocoGloveTruth`), not in the frame.
 
 ``sea_connected=False`` is the recording set-up of the glove experiment (Sec. III-B: "the SEA
 is disconnected from the linkage mechanism so that the wearer of the glove can freely move and
@@ -21,64 +24,64 @@ the fingers while the four-bar couplings and the potentiometers stay.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Protocol
 
 import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
+from hapticsim.mujoco_io import sensor_slice
+from hapticsim.plant import PlantStatus
+from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand, GloveFrame, HandTorqueSource
 
-#: Digit order of every per-digit array (actuator order of the MJCF).
-GLOVE_DIGITS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
+__all__ = ["GLOVE_DIGITS", "POT_NOISE_DEG", "POT_RATE_HZ", "SEA_STIFFNESS_NM_PER_RAD", "GloveCommand",
+           "GloveFrame", "GloveMujocoPlant", "HandTorqueSource", "MujocoGloveTruth", "TorqueSource"]
+
 #: SEA spring stiffness of the MJCF [N m/rad] (README of assets/rml_glove).
 SEA_STIFFNESS_NM_PER_RAD = 1.5
 POT_RATE_HZ = 20.0
 POT_NOISE_DEG = 6.3
-
-
-class TorqueSource(Protocol):
-    """Anything that returns joint torques [N m] for the five MCP joints."""
-
-    def torque(self, time_s: float, mcp_rad: np.ndarray, mcp_vel_rad_s: np.ndarray) -> np.ndarray: ...
-
-
-@dataclass(frozen=True)
-class GloveFrame:
-    """One control period's sensor readings (per digit, `GLOVE_DIGITS` order)."""
-
-    time_s: float
-    mcp_rad: np.ndarray  # potentiometer: 20 Hz sample-and-hold + U(-6.3, 6.3) deg
-    motor_rad: np.ndarray  # motor encoder
-    sea_rad: np.ndarray  # spring deflection, mcp - motor
-    sea_torque_nm: np.ndarray  # spring torque on the finger, -k * sea
-    pot_sample_time_s: float  # when the held potentiometer sample was taken
-
-    def __post_init__(self) -> None:
-        for name in ("mcp_rad", "motor_rad", "sea_rad", "sea_torque_nm"):
-            array = np.array(getattr(self, name), dtype=np.float64, copy=True)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
-
+#: Former name of `HandTorqueSource` (deprecated; kept importable).
+TorqueSource = HandTorqueSource
 
 
 def _sensor_index(model: mujoco.MjModel, name: str) -> int:
     return sensor_slice(model, name).start
 
 
+class MujocoGloveTruth:
+    """`GloveTruth` of a `GloveMujocoPlant`: reads the live MuJoCo state (copies)."""
+
+    def __init__(self, data: mujoco.MjData, mcp_sensor_idx: np.ndarray, mcp_dof: np.ndarray, palm_body: int) -> None:
+        self._data = data
+        self._mcp_idx = mcp_sensor_idx
+        self._mcp_dof = mcp_dof
+        self._palm = palm_body
+
+    def mcp_rad(self) -> np.ndarray:
+        return self._data.sensordata[self._mcp_idx].copy()
+
+    def mcp_vel_rad_s(self) -> np.ndarray:
+        return self._data.qvel[self._mcp_dof].copy()
+
+    def palm_pos_m(self) -> np.ndarray:
+        """World position of the palm body [m] (the render camera's look-at point)."""
+        return self._data.xpos[self._palm].copy()
+
+
 class GloveMujocoPlant:
-    """MuJoCo hand + RML glove (`assets/rml_glove/scene.xml`).
+    """MuJoCo hand + RML glove (`assets/rml_glove/scene.xml`), a `Plant[GloveFrame, GloveCommand]`.
 
     Args:
         control_dt_s: control period; a whole multiple of the 1 ms timestep.
         pot_rate_hz, pot_noise_deg: potentiometer sampling rate and uniform noise half-width.
         sea_connected: False disconnects the SEAs from the fingers (see the module docstring).
+        hand: the `HandTorqueSource` moving the fingers (None: a passive hand).
     """
 
     def __init__(self, control_dt_s: float = 0.05, pot_rate_hz: float = POT_RATE_HZ,
-                 pot_noise_deg: float = POT_NOISE_DEG, sea_connected: bool = True) -> None:
+                 pot_noise_deg: float = POT_NOISE_DEG, sea_connected: bool = True,
+                 hand: HandTorqueSource | None = None) -> None:
         self.model = mujoco.MjModel.from_xml_path(str(asset_path("rml_glove", "scene.xml")))
         m = self.model
         self.sea_connected = bool(sea_connected)
@@ -91,6 +94,9 @@ class GloveMujocoPlant:
                               f"model timestep {m.opt.timestep}")
         if not (pot_rate_hz > 0 and pot_noise_deg >= 0):
             raise ConfigError("pot_rate_hz must be > 0 and pot_noise_deg >= 0")
+        if hand is not None and not isinstance(hand, HandTorqueSource):
+            raise ConfigError(f"hand must have torque(time_s, mcp_rad, mcp_vel_rad_s), got {type(hand).__name__}")
+        self.hand = hand
         self.substeps = int(round(substeps))
         self.control_dt_s = float(control_dt_s)
         self.pot_period_s = 1.0 / float(pot_rate_hz)
@@ -106,51 +112,59 @@ class GloveMujocoPlant:
         self.ctrl_low = m.actuator_ctrlrange[:, 0].copy()
         self.ctrl_high = m.actuator_ctrlrange[:, 1].copy()
         self._key_open = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "open")
-        self._palm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "palm")
+        palm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "palm")
+        self.truth = MujocoGloveTruth(self.data, self._mcp_idx, self._mcp_dof, palm)
+        self._faults: tuple[str, ...] = ()
         self.reset(seed=0)
 
+    # -- Plant protocol ----------------------------------------------------------------
     def reset(self, seed: int | None = None) -> GloveFrame:
         """Keyframe `open` (motors at 0, hand straight), potentiometer sampled at t = 0."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key_open)
         mujoco.mj_forward(self.model, self.data)
         self._rng = np.random.default_rng(seed)
+        self._faults = ()
         self._pot_value = np.zeros(len(GLOVE_DIGITS))
         self._pot_time = 0.0
         self._next_pot = 0.0
         self._sample_pot()
         return self._frame()
 
-    def step(self, motor_ref_rad: np.ndarray, wearer: TorqueSource | None = None) -> GloveFrame:
-        """Hold `motor_ref_rad` (clipped to ctrlrange) for one control period."""
-        m, d = self.model, self.data
-        np.clip(motor_ref_rad, self.ctrl_low, self.ctrl_high, out=d.ctrl)
+    def apply(self, command: GloveCommand) -> GloveCommand:
+        """Hold ``command`` (clipped to the motors' ctrlrange) until the next `step`; returns
+        the clipped command, the one actually sent."""
+        np.clip(command.motor_ref_rad, self.ctrl_low, self.ctrl_high, out=self.data.ctrl)
+        return GloveCommand(self.data.ctrl)
+
+    def step(self) -> GloveFrame:
+        """Advance one control period (the hand's torques recomputed every substep)."""
+        m, d, hand = self.model, self.data, self.hand
         qpos, qvel, qfrc = d.qpos, d.qvel, d.qfrc_applied
         for _ in range(self.substeps):
-            if wearer is not None:
-                qfrc[self._mcp_dof] = wearer.torque(float(d.time), qpos[self._mcp_qpos], qvel[self._mcp_dof])
+            if hand is not None:
+                qfrc[self._mcp_dof] = hand.torque(float(d.time), qpos[self._mcp_qpos], qvel[self._mcp_dof])
             mujoco.mj_step(m, d)
             if d.time >= self._next_pot - 1e-9:
                 self._sample_pot()
         if not np.all(np.isfinite(qpos)):
+            self._faults = ("physics_diverged",)
             raise FloatingPointError("physics diverged (NaN in qpos)")
         return self._frame()
 
-    # -- ground truth ------------------------------------------------------------------
+    def status(self) -> PlantStatus:
+        """Faults since reset and MuJoCo's warning counters."""
+        return PlantStatus(faults=self._faults, warnings=self.warnings())
+
+    def close(self) -> None:
+        """Nothing to release (the MuJoCo model and data are garbage-collected)."""
+
+    # -- simulator readouts ------------------------------------------------------------
     @property
     def time_s(self) -> float:
         return float(self.data.time)
 
-    def true_mcp_rad(self) -> np.ndarray:
-        return self.data.sensordata[self._mcp_idx].copy()
-
-    def true_mcp_vel_rad_s(self) -> np.ndarray:
-        return self.data.qvel[self._mcp_dof].copy()
-
     def warnings(self) -> int:
         return int(sum(w.number for w in self.data.warning))
-
-    def palm_pos_m(self) -> np.ndarray:
-        return self.data.xpos[self._palm].copy()
 
     # -- internals ---------------------------------------------------------------------
     def _sample_pot(self) -> None:
@@ -164,4 +178,4 @@ class GloveMujocoPlant:
         sea = s[self._sea_idx]
         return GloveFrame(time_s=float(self.data.time), mcp_rad=self._pot_value, motor_rad=s[self._motor_idx],
                           sea_rad=sea, sea_torque_nm=-SEA_STIFFNESS_NM_PER_RAD * sea,
-                          pot_sample_time_s=self._pot_time)
+                          pot_sample_time_s=self._pot_time, faults=self._faults)
