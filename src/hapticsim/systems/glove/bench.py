@@ -191,7 +191,7 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool) -> Tria
     return TrialResult(metrics, signals, time_s, SIGNAL_LABELS)
 
 
-def _one_blas_thread():
+def one_blas_thread():
     """One BLAS thread per worker: the trials run in parallel processes and their matrices are
     small; multithreaded BLAS on a busy machine made the predictors several times slower (as in
     `controllers.glisp`). Uses threadpoolctl when installed; otherwise changes nothing."""
@@ -205,7 +205,7 @@ def _one_blas_thread():
 def run_glove_bench_trial(trial: Trial, want_signals: bool) -> TrialResult:
     """The runner's entry point: parse the trial's spec (``trial.controller``) once, dispatch on its type."""
     spec = parse_trial_spec(trial.controller)
-    with _one_blas_thread():
+    with one_blas_thread():
         if isinstance(spec, HustPrediction):
             return run_hust_subject(trial)
         if isinstance(spec, GlovePrediction):
@@ -244,7 +244,7 @@ def synthetic_stream(seed: int = 0, n: int = 200, rate_hz: float = 20.0):
 def update_timing(repeats: int = 3, history: int = 200, seed: int = 0) -> dict[str, float]:
     """Time per update of the trajectory predictor (scalar rho, Eq. 14-17; vectorised over the
     33 grasps) on a 20 Hz stream: at 1 s of history (20 samples) and at ``history`` samples."""
-    with _one_blas_thread():  # as benchmarks/glove_prediction_speed.py (one BLAS thread by default)
+    with one_blas_thread():  # as benchmarks/glove_prediction_speed.py (one BLAS thread by default)
         models, time_s, angles = synthetic_stream(seed, history)
         best = best_update_times_ms(
             lambda: models.trajectory_predictor(TrajectoryParams(time_scaling="scalar", max_history=history)),
@@ -254,6 +254,29 @@ def update_timing(repeats: int = 3, history: int = 200, seed: int = 0) -> dict[s
 
 
 # ----- the bench ----------------------------------------------------------------------------
+def check_assist_options(grasps: list[str], impairments: list[float], episode_s: float,
+                         completion_tol_deg: float) -> None:
+    """ConfigError naming the valid values for bad assist options (`bench glove`, `run glove`)."""
+    for name in grasps:
+        if name not in GLOVE_GRASP_NAMES:
+            raise ConfigError(f"unknown grasp {name!r}; valid: {', '.join(GLOVE_GRASP_NAMES)}")
+    for value in impairments:
+        if not (math.isfinite(value) and 0.0 <= value < 1.0):
+            raise ConfigError(f"impairment {value} is out of range; valid: [0, 1)")
+    if not (math.isfinite(episode_s) and episode_s >= 0.1):
+        raise ConfigError(f"--episode must be >= 0.1 s, got {episode_s}")
+    if not (math.isfinite(completion_tol_deg) and completion_tol_deg > 0):
+        raise ConfigError(f"--completion-tol must be > 0 deg, got {completion_tol_deg}")
+
+
+def assist_case(grasp: str, impairment: float, episode_s: float, completion_tol_deg: float, predictor_seed: int,
+                train_trials: int) -> dict[str, Any]:
+    """The case dict of an assist trial (its keys are part of the results' trial keys)."""
+    return {"grasp": grasp, "impairment": float(impairment), "episode_s": float(episode_s),
+            "completion_tol_deg": float(completion_tol_deg), "predictor_seed": predictor_seed,
+            "train_trials": train_trials}
+
+
 @dataclass
 class GloveBench:
     help: str = "grasp prediction (Table I, Figs. 6 and 11) and Eq. 22 assist of the RML glove"
@@ -294,12 +317,7 @@ class GloveBench:
         bad = [p for p in args.parts if p not in PARTS]
         if bad or len(set(args.parts)) != len(args.parts):
             raise ConfigError(f"unknown or repeated part(s) {bad or args.parts}; valid: {', '.join(PARTS)}")
-        for name in args.grasps:
-            if name not in GLOVE_GRASP_NAMES:
-                raise ConfigError(f"unknown grasp {name!r}; valid: {', '.join(GLOVE_GRASP_NAMES)}")
-        for value in args.impairments:
-            if not (math.isfinite(value) and 0.0 <= value < 1.0):
-                raise ConfigError(f"impairment {value} is out of range; valid: [0, 1)")
+        check_assist_options(args.grasps, args.impairments, args.episode, args.completion_tol)
         if args.glove_split not in SPLITS:
             raise ConfigError(f"unknown --glove-split {args.glove_split!r}; valid: {', '.join(SPLITS)}")
         if args.hust_objects * args.hust_trials < 2:
@@ -308,10 +326,6 @@ class GloveBench:
             raise ConfigError("--glove-objects x --glove-trials must be >= 2 (leave-one-trial-out)")
         if args.glove_split == "half" and args.glove_trials < 2:
             raise ConfigError("--glove-split half needs --glove-trials >= 2")
-        if not (math.isfinite(args.episode) and args.episode >= 0.1):
-            raise ConfigError(f"--episode must be >= 0.1 s, got {args.episode}")
-        if not (math.isfinite(args.completion_tol) and args.completion_tol > 0):
-            raise ConfigError(f"--completion-tol must be > 0 deg, got {args.completion_tol}")
         trials: list[Trial] = []
         # Longest first, so the pool's last jobs are short ones.
         if "glove" in args.parts:
@@ -323,9 +337,7 @@ class GloveBench:
                      for s in range(1, args.hust_subjects + 1)]
             trials += make_trials("glove", [str(HustPrediction())], cases, [args.data_seed])
         if "assist" in args.parts:
-            cases = [{"grasp": g, "impairment": float(i), "episode_s": float(args.episode),
-                      "completion_tol_deg": float(args.completion_tol), "predictor_seed": args.data_seed,
-                      "train_trials": args.assist_train_trials}
+            cases = [assist_case(g, i, args.episode, args.completion_tol, args.data_seed, args.assist_train_trials)
                      for i in args.impairments for g in args.grasps]  # fmt: skip
             trials += make_trials("glove", [str(AssistSpec(False)), str(AssistSpec(True))], cases, range(args.seeds))
         return trials, run_glove_bench_trial
