@@ -15,9 +15,11 @@ torque by (1 - impairment), the passive tissue torque is not scaled:
     tau = (1 - impairment) clip(kp (q_d - q) + kd (dq_d - dq) + k_t (q_d - q_rest), +-tau_max)
           - k_t (q - q_rest)
 
-applied as joint torques on the MCP joints through MuJoCo's `qfrc_applied` (by
-`GloveMujocoPlant.step`). A healthy wearer (impairment 0) without the glove ends on q*; an
-impaired one settles short of it.
+`SimulatedWearer` is a `HandTorqueSource` (`hapticsim.systems.glove.frames`): a glove plant
+is given it at construction and asks `torque(time_s, mcp_rad, mcp_vel_rad_s)` every physics
+substep (the MuJoCo plant applies it through `qfrc_applied`). A healthy wearer (impairment 0)
+without the glove ends on q*; an impaired one settles short of it. This module needs neither
+MuJoCo nor a system package.
 """
 
 from __future__ import annotations
@@ -72,7 +74,8 @@ class WearerParams:
 
 
 class SimulatedWearer:
-    """The wearer's MCP torques toward one grasp (see the module docstring for the law)."""
+    """The wearer's MCP torques toward one grasp (see the module docstring for the law); `start`
+    begins a reach, `torque` is the `HandTorqueSource` call."""
 
     def __init__(self, impairment: float = 0.0, params: WearerParams = WearerParams()) -> None:
         impairment = float(impairment)

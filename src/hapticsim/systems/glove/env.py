@@ -34,6 +34,9 @@ class RmlGloveEnv(gym.Env):
     (1 - `impairment`). The agent commands the motors; `hapticsim.controllers.assist` is the
     built-in Eq. 22 shifting-authority controller that can play this role. A trajectory
     predictor (Eq. 10-17) trained on synthetic glove data runs on the noisy MCP readings.
+    Each step is one tick of the glove's loop (`systems/glove/loop.py`) with the agent's
+    command: action -> `GloveCommand` -> plant -> frame -> predictor; observation and reward
+    come from the frame (`GloveFrame`), the wearer is the plant's `HandTorqueSource`.
 
     ## Action Space
     `Box(-1, 1, (5,), float32)`: motor position references, a -> (a + 1) / 2 * max

@@ -6,7 +6,8 @@ grasps (medium cylinder, ring, tripod, quadpod, ventral = Feix 3, 31, 14, 27, 32
 `hapticsim.human.wearer.GLOVE_GRASPS`) on three objects, ten times each. `generate_glove_dataset`
 records the same protocol from the **MuJoCo glove model** (`GloveMujocoPlant` with
 ``sea_connected=False``, 1 kHz physics, the plant's own potentiometer model) driven by the
-simulated wearer (`SimulatedWearer`: minimum-jerk reach tracked by joint torques). Every trial
+simulated wearer (`SimulatedWearer`, the plant's hand: minimum-jerk reach tracked by joint
+torques), the motors held at 0 through the glove's one loop (`GloveAssistLoop`). Every trial
 runs the full physics; nothing is drawn from a shortcut. **The recordings are synthetic**: the
 wearer and the spread between subjects, objects and trials are our modelling choices
 (`GloveDatasetParams`), not measurements.
@@ -21,7 +22,10 @@ as the paper reports. Accuracy at 25, 75 and 100 % of the motion and the 5x5 con
 (Fig. 11: rows normalised per subject, mean and SD over subjects) come from the shared
 `hapticsim.prediction.evaluate.TrajectoryEvaluation`.
 
-This module needs MuJoCo (the plant); `hapticsim.prediction` does not import it.
+The streaming predictor and its training live in `systems/glove/predictor.py`
+(`GlovePredictor`, `expand_eq21` are re-exported here). This module needs MuJoCo (the plant);
+`hapticsim.prediction` does not import it. The true MCP angles of a `GloveTrial` come from the
+plant's `truth`: recording needs a simulating plant.
 """
 
 from __future__ import annotations
