@@ -386,10 +386,6 @@ def glove_hand_xml(linkages: dict[str, DigitLinkage]) -> str:
 
 def main() -> None:
     """Re-run the synthesis, print the link table and rewrite ``glove_hand.xml``."""
-    from hapticsim.assets import asset_path
-
-    import sys
-
     linkages = synthesize() if "--resynthesize" in sys.argv else design()
     for d, lk in linkages.items():
         for name, fb in lk.bars.items():
