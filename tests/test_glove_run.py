@@ -250,3 +250,48 @@ def test_run_glove_as_a_subprocess():
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert result["mean_w"] == 0.0 and result["trial"].startswith("glove|unassisted|")
+
+
+class WithoutTruth:
+    """The MuJoCo glove seen through the Plant protocol only: `truth` is None, as on hardware."""
+
+    truth = None
+
+    def __init__(self, **kwargs):
+        self._plant = GloveMujocoPlant(**kwargs)
+        self.control_dt_s = self._plant.control_dt_s
+        self.ctrl_low, self.ctrl_high = self._plant.ctrl_low, self._plant.ctrl_high
+
+    def reset(self, seed=None):
+        return self._plant.reset(seed)
+
+    def apply(self, command):
+        return self._plant.apply(command)
+
+    def step(self):
+        return self._plant.step()
+
+    def status(self):
+        return self._plant.status()
+
+    def close(self):
+        self._plant.close()
+
+
+def test_assist_metrics_that_need_truth_are_absent_without_it():
+    from hapticsim.bench.runner import make_trials
+    from hapticsim.systems.glove.bench import TRUTH_METRICS, assist_case, run_assist_trial
+
+    case = assist_case("ring", 0.5, 1.0, 10.0, 0, 1)
+    trial = make_trials("glove", ["assisted"], [case], [0])[0]
+    spec = parse_trial_spec(trial.controller)
+    with_truth = run_assist_trial(trial, spec, want_signals=True)
+    without = run_assist_trial(trial, spec, want_signals=True, make_plant=WithoutTruth)
+    assert isinstance(WithoutTruth(), Plant)
+    assert set(TRUTH_METRICS) <= set(with_truth.metrics)
+    assert not set(TRUTH_METRICS) & set(without.metrics) and "mcp_deg" not in without.signals
+    # Every other metric comes from frames and is there either way (the wearer starts from the
+    # potentiometer reading instead of the true angles, so the numbers differ a little).
+    assert set(without.metrics) == set(with_truth.metrics) - set(TRUTH_METRICS)
+    assert all(math.isfinite(v) for v in without.metrics.values())
+    assert without.metrics["peak_force_n"] == pytest.approx(with_truth.metrics["peak_force_n"], rel=0.3)

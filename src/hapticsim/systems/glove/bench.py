@@ -128,7 +128,12 @@ def _assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
     return train_glove_predictor(data)
 
 
-def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool) -> TrialResult:
+#: Assist metrics computed from the plant's `truth` (true MCP angles): absent when it has none.
+TRUTH_METRICS: tuple[str, ...] = ("completed", "completion_time_s", "final_error_deg")
+
+
+def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
+                     make_plant: Callable[..., Any] = GloveMujocoPlant) -> TrialResult:
     """One reach of an impaired wearer in the glove (SEAs connected), assisted by Eq. 22 or not.
 
     Per 20 Hz tick of `GloveAssistLoop`: the predictor reads the potentiometers and gives
@@ -139,12 +144,15 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool) -> Tria
 
     Metrics from frames: peak SEA torque and force, mean w, whether the final prediction is
     right, `measured_final_error_deg` (potentiometers at the last tick). From the plant's
-    `truth` (absent without one): `completed`, `completion_time_s` (mean true MCP error within
-    the tolerance, from motion onset) and `final_error_deg` (true MCP angles at the end).
+    `truth`, `TRUTH_METRICS` (absent without one): `completed`, `completion_time_s` (mean true
+    MCP error within the tolerance, from motion onset) and `final_error_deg` (true MCP angles at
+    the end); their names predate the truth split and are pinned by the golden test.
+    ``make_plant(control_dt_s=, hand=)`` builds the glove plant (a `Plant[GloveFrame,
+    GloveCommand]` with ``ctrl_low``/``ctrl_high``; default the MuJoCo one).
     """
     case = trial.case_dict
     wearer = SimulatedWearer(float(case["impairment"]))
-    plant = GloveMujocoPlant(control_dt_s=0.05, hand=wearer)
+    plant = make_plant(control_dt_s=0.05, hand=wearer)
     assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
                                      plant.ctrl_low, plant.ctrl_high)  # fmt: skip
     predictor = _assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
@@ -152,7 +160,8 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool) -> Tria
     rng = np.random.default_rng(trial.seed)
     frame = loop.reset(seed=int(rng.integers(2**31)))
     truth = plant.truth
-    wearer.start(case["grasp"], truth.mcp_rad(), rng=rng, start_time_s=frame.time_s)
+    q0_rad = frame.mcp_rad if truth is None else truth.mcp_rad()
+    wearer.start(case["grasp"], q0_rad, rng=rng, start_time_s=frame.time_s)
     n = int(round(float(case["episode_s"]) / plant.control_dt_s))
     tol = float(case["completion_tol_deg"])
     time_s = np.zeros(n)
