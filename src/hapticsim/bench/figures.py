@@ -14,11 +14,7 @@ def plot_tracking(panels: Sequence[dict], path: str | Path, band_n: float = 0.03
 
     Each panel is a dict with keys title, time_s, force_ref_n, thumb_n, sigma_input.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(2, len(panels), figsize=(4.2 * len(panels), 5.0), sharex=True,
@@ -47,6 +43,8 @@ def plot_tracking(panels: Sequence[dict], path: str | Path, band_n: float = 0.03
 
 
 def _pyplot():
+    """pyplot on the file-only Agg backend, imported on first use: matplotlib costs about
+    0.3 s to import and only runs that write figures need it (a start-up cost)."""
     import matplotlib
 
     matplotlib.use("Agg")

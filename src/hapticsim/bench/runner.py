@@ -5,7 +5,9 @@ that runs one and returns a `TrialResult`. `run_trials` runs them in a process p
 appends one JSON line per finished trial to the results file (flushed and fsynced, so
 Ctrl-C or a crash loses no finished trial), skips trials already in the file when
 resuming, and shows a progress bar. Signals a trial returns go to the Rerun recorder
-in the parent process, so there is one recording for the whole run.
+in the parent process, so there is one recording for the whole run. A caller that needs
+more than metrics from each trial (e.g. the rows of a training data set) passes
+`on_result`, which receives each finished trial's `TrialResult` in the parent process.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
+from tqdm import tqdm
 
+from hapticsim._version import __version__
 from hapticsim.recording import Recorder
 
 #: Version of the JSON Lines schema documented in the README ("Results file").
@@ -50,12 +54,14 @@ class Trial:
 
 @dataclass
 class TrialResult:
-    """What one trial returns: scalar metrics, and optionally signals for Rerun."""
+    """What one trial returns: scalar metrics, optionally signals for Rerun, and optionally
+    `data` for the caller's `on_result` (any picklable value; not written to the results file)."""
 
     metrics: dict[str, float]
     signals: dict[str, np.ndarray] | None = None
     time_s: np.ndarray | None = None
     labels: dict[str, Sequence[str]] = field(default_factory=dict)
+    data: Any = None
 
 
 def make_trials(system: str, controllers: Iterable[str], cases: Iterable[dict[str, Any]],
@@ -94,8 +100,6 @@ def _run_one(trial_fn: Callable[[Trial, bool], TrialResult], trial: Trial, want_
 
 
 def _record(trial: Trial, result: TrialResult | None, error: str | None, wall_s: float) -> dict:
-    from hapticsim import __version__
-
     record = {
         "schema": RESULTS_SCHEMA,
         "key": trial.key,
@@ -145,13 +149,17 @@ def run_trials(
     resume: bool = False,
     recorder: Recorder | None = None,
     progress: bool = True,
+    on_result: Callable[[Trial, TrialResult], None] | None = None,
+    description: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run `trials`; return the records of this run plus, with `resume`, those kept.
 
-    `trial_fn(trial, want_signals)` must be a module-level function (it is pickled to
-    worker processes). A trial that raises is recorded with ``status="error"`` and
-    run again on resume. KeyboardInterrupt stops the pool after the finished trials
-    are written, then propagates.
+    `trial_fn(trial, want_signals)` must be picklable (a module-level function, or a
+    `functools.partial` of one): it is sent to worker processes. A trial that raises is
+    recorded with ``status="error"`` and run again on resume. `on_result(trial, result)`
+    is called in this process for every trial that finished without error, in order of
+    completion. `description` labels the progress bar. KeyboardInterrupt stops the pool
+    after the finished trials are written, then propagates.
     """
     out_path = Path(out) if out is not None else None
     kept: list[dict] = []
@@ -166,10 +174,8 @@ def run_trials(
     want_signals = recorder is not None and recorder.enabled
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo) or 1))
 
-    from tqdm import tqdm
-
     bar = tqdm(total=len(trials), initial=len(trials) - len(todo), disable=not progress,
-               unit="trial", dynamic_ncols=True)
+               unit="trial", dynamic_ncols=True, desc=description)
     results_file = _ResultsFile(out_path)
     records: list[dict] = []
 
@@ -177,6 +183,8 @@ def run_trials(
         record = _record(trial, result, error, wall_s)
         results_file.append(record)
         records.append(record)
+        if result is not None and on_result is not None:
+            on_result(trial, result)
         if result is not None and want_signals and result.signals:
             recorder.send_signals(f"{trial.system}/{_entity(trial)}", result.time_s,
                                   result.signals, result.labels)

@@ -2,7 +2,8 @@
 
 A dense network maps X = [F_ref, f_T, f_I, f_M] [N] to the gains Y = [K_T, K_I, K_M]
 the fuzzy controller of Sec. III-A produced on the same inputs (Eq. 15), trained on
-data recorded from the simulated testbed (`hapticsim.systems.ar10.nn_data`).
+data recorded from the simulated testbed (`hapticsim.systems.ar10.nn_data`; the data set
+container is `hapticsim.controllers.nn_dataset.NnDataset`).
 
 Network (Table I): 4 -> 64 -> 64 -> 3, ReLU after each hidden layer, a dense linear
 output; z_1 = W_1 x + b_1 (Eq. 27), z_2 = W_2 a_1 + b_2 (Eq. 28), y = W_out a_2 + b_out
@@ -15,7 +16,8 @@ The model file is one ``.npz`` of plain arrays (no pickle): the six weight array
 four scaler arrays, the gain range seen in training, and a JSON metadata string
 (architecture, training configuration, data provenance, train/test MSE). Inference
 (`NnForceController`) is pure numpy, so running a trained controller needs no torch;
-torch is imported only by `train_nn` and `to_torch`.
+torch is imported only by `train_nn`, `to_torch` and `build_torch_network` (function-local
+imports: torch costs about 1 s to import and inference never needs it).
 
 The teacher's FIS also uses each finger's force rate df/dt, which X does not contain
 (the paper's choice of inputs): the network sees the force only at the current step and
@@ -26,7 +28,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
@@ -37,12 +38,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from tqdm import tqdm
+
+from hapticsim._version import __version__
 from hapticsim.controllers.base import tripod_inputs
+from hapticsim.controllers.nn_dataset import NN_INPUTS, NN_OUTPUTS, NnDataset, save_npz_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
     import torch
-
-    from hapticsim.systems.ar10.nn_data import NnDataset
 
 __all__ = [
     "NN_INPUTS",
@@ -59,10 +62,6 @@ __all__ = [
     "save_npz_atomic",
 ]
 
-#: Input columns of X (Sec. IV): the force reference and the three sensor force magnitudes [N].
-NN_INPUTS: tuple[str, ...] = ("F_ref", "f_T", "f_I", "f_M")
-#: Output columns of Y (Sec. IV): the gains of Eq. 15 per finger [rad/s per unit sigma].
-NN_OUTPUTS: tuple[str, ...] = ("K_T", "K_I", "K_M")
 #: Layer widths of Table I: 4 inputs, two hidden layers of 64, 3 outputs.
 LAYER_SIZES: tuple[int, ...] = (4, 64, 64, 3)
 #: `format` field of the metadata of a model file.
@@ -108,29 +107,6 @@ def default_model_path() -> Path:
     """
     with as_file(files("hapticsim").joinpath("data", "nn_default.npz")) as path:
         return Path(path)
-
-
-def save_npz_atomic(path: str | Path, arrays: Mapping[str, np.ndarray], compress: bool = False) -> Path:
-    """Write `arrays` to `path` as ``.npz`` through a temporary file and `os.replace`.
-
-    An interrupted write (Ctrl-C, a crash) leaves no half-written file at `path`; an
-    existing file there is replaced only once the new one is complete. The name is used
-    as given (numpy would otherwise append ``.npz``).
-    """
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise ValueError(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            (np.savez_compressed if compress else np.savez)(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
 
 
 @dataclass(frozen=True)
@@ -289,7 +265,7 @@ class NnModel:
     # ----- torch -------------------------------------------------------------------------
     def to_torch(self, dtype: torch.dtype | None = None) -> torch.nn.Sequential:
         """The same network as a torch module (standardised in, standardised out)."""
-        import torch
+        import torch  # start-up cost: about 1 s, and inference never needs it
 
         net = build_torch_network(dtype or torch.float64)
         with torch.no_grad():
@@ -434,7 +410,7 @@ class NnForceController:
 # ----- training -------------------------------------------------------------------------
 def build_torch_network(dtype: torch.dtype | None = None) -> torch.nn.Sequential:
     """The network of Table I in torch: Linear(4, 64), ReLU, Linear(64, 64), ReLU, Linear(64, 3)."""
-    import torch
+    import torch  # start-up cost: about 1 s, and inference never needs it
     from torch import nn
 
     sizes = LAYER_SIZES
@@ -449,7 +425,8 @@ class NnTrainResult:
 
     Attributes:
         model: the `NnModel` (its metadata holds the same numbers).
-        history: per epoch, train and test MSE in standardised units.
+        history: per epoch, train and test MSE in standardised units (``train_mse_std``,
+            ``test_mse_std``) and the wall time since training started (``wall_s``).
         train_wall_s: wall time of the epochs [s].
     """
 
@@ -486,7 +463,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
     control steps are strongly correlated, so a random split makes the test MSE an
     optimistic estimate of generalisation to new trials.
     """
-    import torch
+    import torch  # start-up cost: about 1 s, and inference never needs it
 
     config = config or NnTrainConfig()
     x, y = np.asarray(dataset.x, dtype=np.float64), np.asarray(dataset.y, dtype=np.float64)
@@ -502,7 +479,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
     xs, ys = (x - x_mean) / x_scale, (y - y_mean) / y_scale
 
     threads, deterministic = torch.get_num_threads(), torch.are_deterministic_algorithms_enabled()
-    history: dict[str, list[float]] = {"train_mse_std": [], "test_mse_std": []}
+    history: dict[str, list[float]] = {"train_mse_std": [], "test_mse_std": [], "wall_s": []}
     try:
         torch.set_num_threads(1)
         torch.use_deterministic_algorithms(True)
@@ -531,6 +508,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
                     test_mse = float(torch.mean((net(x_test) - y_test) ** 2))
                 history["train_mse_std"].append(train_mse)
                 history["test_mse_std"].append(test_mse)
+                history["wall_s"].append(time.perf_counter() - start)
                 if hasattr(bar, "set_postfix"):
                     bar.set_postfix(train_mse=f"{train_mse:.4f}", test_mse=f"{test_mse:.4f}")
             wall_s = time.perf_counter() - start
@@ -559,8 +537,6 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
                                        axis=0).tolist(),
         "units": "std: standardised outputs; otherwise (rad/s per unit sigma)^2; mean over samples and gains",
     }
-    from hapticsim import __version__
-
     metadata = {
         "format": MODEL_FORMAT,
         "format_version": MODEL_FORMAT_VERSION,
@@ -582,7 +558,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
 
 def _adam(net: torch.nn.Module, config: NnTrainConfig) -> tuple[torch.optim.Adam, str]:
     """Adam of Eq. 31, torch's fused kernel where this torch has one for CPU (faster, same rule)."""
-    import torch
+    import torch  # start-up cost: about 1 s, and inference never needs it
 
     kwargs = {"lr": config.learning_rate, "betas": config.betas, "eps": config.eps, "weight_decay": 0.0}
     try:
@@ -594,6 +570,4 @@ def _adam(net: torch.nn.Module, config: NnTrainConfig) -> tuple[torch.optim.Adam
 def _progress(epochs: int, enabled: bool):
     if not enabled:
         return range(epochs)
-    from tqdm import tqdm
-
     return tqdm(range(epochs), desc="train nn", unit="epoch", leave=True)

@@ -3,32 +3,30 @@
 `PreferenceSource.compare(x_a, x_b)` returns pi(x_a, x_b) of Eq. 17 of the AR10 paper:
 1 if round 2 (parameters x_b) was better than round 1 (x_a), 0 if equal, -1 if worse.
 
-- `SimulatedUserPreference` runs both rounds in the AR10 testbed (or calls a given
-  evaluation function) and judges the thumb-force RMSE like a person would: a
-  just-noticeable difference for "equal" and probit (Thurstone) noise on the order.
+- `SimulatedUserPreference` runs both rounds through a given cost function (for the
+  AR10, `hapticsim.systems.ar10.tuning.Ar10RoundCost`: one simulated round each) and
+  judges the costs like a person would: a just-noticeable difference for "equal" and
+  probit (Thurstone) noise on the order.
 - `InteractivePreference` asks a person at the terminal; the input and output
   functions are injectable, so a GUI can stand in for them.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.special import ndtr
+
+from hapticsim.human import user_preset
 
 __all__ = [
     "PreferenceSource",
     "probit_preference",
     "SimulatedUserPreference",
     "InteractivePreference",
-    "Ar10RoundCost",
     "PREFERENCE_ANSWERS",
 ]
 
@@ -72,43 +70,6 @@ def probit_preference(cost_a: float, cost_b: float, noise_rel: float, jnd_rel: f
     return 1 if rng.uniform() < p_b_better else -1
 
 
-@dataclass(frozen=True)
-class Ar10RoundCost:
-    """The judged cost of one AR10 round: thumb-force RMSE [N] (Table II's metric).
-
-    A round that drops the object costs ``rmse_n + drop_penalty_n``, so it is worse
-    than any round that holds it (our choice: a person prefers holding the object).
-    """
-
-    object_name: str = "sphere"
-    user: str = "typical"
-    duration_s: float = 30.0
-    targets_n: tuple[float, ...] = (0.8, 1.0, 1.2)
-    finger_reference: str = "thumb"
-    drop_penalty_n: float = 1.0
-
-    def run(self, x: np.ndarray, seed: int) -> dict[str, float]:
-        """Run one round with FuzzyParams.from_vector(x); returns the trial's metrics."""
-        from hapticsim.systems.ar10.bench import run_ar10_trial
-        from hapticsim.bench.runner import make_trials
-        from hapticsim.controllers.fuzzy import FuzzyParams
-
-        params = FuzzyParams.from_vector(np.asarray(x, dtype=np.float64))
-        with tempfile.TemporaryDirectory(prefix="hapticsim_glisp_") as folder:
-            path = Path(folder) / "fuzzy.json"
-            path.write_text(json.dumps(params.to_dict()))
-            case = {"object": self.object_name, "user": self.user, "finger_reference": self.finger_reference,
-                    "targets": tuple(self.targets_n), "duration": self.duration_s}
-            trial = make_trials("ar10", [f"fuzzy:{path}"], [case], [int(seed)])[0]
-            return run_ar10_trial(trial, want_signals=False).metrics
-
-    def cost(self, metrics: dict[str, float]) -> float:
-        return float(metrics["rmse_n"] + (self.drop_penalty_n if metrics.get("dropped") else 0.0))
-
-    def __call__(self, x: np.ndarray, seed: int) -> float:
-        return self.cost(self.run(x, seed))
-
-
 class SimulatedUserPreference:
     """A simulated person who runs both rounds and prefers the lower cost.
 
@@ -119,18 +80,17 @@ class SimulatedUserPreference:
     the probit SD unless given (0.19 "typical", 0.34 "elderly"/"novice": ASSUMPTION).
 
     Args:
-        evaluate: cost(x, trial_seed) -> float, lower is better (default: `Ar10RoundCost`).
+        evaluate: cost(x, trial_seed) -> float, lower is better (e.g. one AR10 round,
+            `hapticsim.systems.ar10.tuning.Ar10RoundCost`).
         seed: base seed of the trial seeds and of the judgment noise.
         user: preset whose `preference_noise_rel` sets the defaults.
         noise_rel, jnd_rel: override the probit SD and the JND (relative to J_ref).
     """
 
-    def __init__(self, evaluate: Callable[[np.ndarray, int], float] | None = None, seed: int = 0,
+    def __init__(self, evaluate: Callable[[np.ndarray, int], float], seed: int = 0,
                  user: str = "typical", noise_rel: float | None = None, jnd_rel: float | None = None) -> None:
-        from hapticsim.human import user_preset
-
         weber = user_preset(user).preference_noise_rel
-        self.evaluate = evaluate if evaluate is not None else Ar10RoundCost(user=user)
+        self.evaluate = evaluate
         self.seed = int(seed)
         self.noise_rel = weber if noise_rel is None else float(noise_rel)
         self.jnd_rel = weber if jnd_rel is None else float(jnd_rel)

@@ -18,25 +18,31 @@ The fuzzy teacher's inputs are the force error and the force *rate* (Eq. 12-15);
 holds no rate (the paper's choice), so the network must infer it from the current
 forces, in effect learning the gain averaged over the rates seen at each (F_ref, f).
 
-Trials run over objects x target staircases x users x seeds, in a process pool. The
-default seeds start at 1000, away from the seeds 0..N-1 the bench uses, so a bench run
-evaluates the network on episodes it was not trained on.
+Trials run over objects x target staircases x users x seeds, in the process pool of
+`hapticsim.bench.runner.run_trials`. The default seeds start at 1000, away from the seeds
+0..N-1 the bench uses, so a bench run evaluates the network on episodes it was not
+trained on. The container and its file format are `hapticsim.controllers.nn_dataset`
+(re-exported here).
 """
 
 from __future__ import annotations
 
-import json
+import functools
 import time
 from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import datetime, timezone
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hapticsim.controllers.nn import NN_INPUTS, NN_OUTPUTS, save_npz_atomic
+from hapticsim._version import __version__
+from hapticsim.bench.runner import Trial, TrialResult, run_trials
+from hapticsim.controllers import make_force_controller
+from hapticsim.controllers.nn_dataset import DATA_FORMAT, DATA_FORMAT_VERSION, NN_INPUTS, NN_OUTPUTS, NnDataset
+from hapticsim.human import user_preset
+from hapticsim.systems.ar10.plant import AR10_OBJECTS
+from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES, Ar10TaskParams, Ar10TripodTask
 
 __all__ = [
     "DATA_FORMAT",
@@ -49,9 +55,6 @@ __all__ = [
     "run_data_trial",
 ]
 
-#: `format` field of the provenance of a data set file.
-DATA_FORMAT = "hapticsim.nn_dataset"
-DATA_FORMAT_VERSION = 1
 #: User presets of the default data set.
 DEFAULT_USERS: tuple[str, ...] = ("typical", "elderly", "novice")
 
@@ -93,11 +96,6 @@ class NnDataConfig:
     finger_reference: str = "thumb"
 
     def __post_init__(self) -> None:
-        from hapticsim.controllers import make_force_controller
-        from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES, Ar10TaskParams
-        from hapticsim.human import user_preset
-        from hapticsim.systems.ar10.plant import AR10_OBJECTS
-
         for name in ("objects", "users", "seeds"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "target_sets", tuple(tuple(float(t) for t in ts) for ts in self.target_sets))
@@ -132,95 +130,9 @@ class NnDataConfig:
 
     def teacher_params(self) -> dict[str, Any] | None:
         """The teacher's parameters as a dict (None if it has none)."""
-        from hapticsim.controllers import make_force_controller
-
         params = getattr(make_force_controller(self.controller, self.control_dt_s), "params", None)
         to_dict = getattr(params, "to_dict", None)
         return to_dict() if to_dict else None
-
-
-def _readonly(array: np.ndarray, dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype)
-    out.setflags(write=False)
-    return out
-
-
-@dataclass(frozen=True)
-class NnDataset:
-    """T = [X, Y] of Sec. IV with per-sample bookkeeping and provenance.
-
-    Attributes:
-        x: (n_s, 4) inputs [F_ref, f_T, f_I, f_M] [N].
-        y: (n_s, 3) teacher gains [K_T, K_I, K_M] [rad/s per unit sigma].
-        trial: (n_s,) index into ``provenance["trials"]`` of each sample's run.
-        in_round: (n_s,) True for samples of the round (False: grasp phase and settling).
-        provenance: JSON-compatible dict (teacher spec and parameters, grid, seeds,
-            hapticsim version, date, per-trial summary).
-    """
-
-    x: np.ndarray
-    y: np.ndarray
-    trial: np.ndarray
-    in_round: np.ndarray
-    provenance: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        x, y = np.asarray(self.x, dtype=np.float64), np.asarray(self.y, dtype=np.float64)
-        n = x.shape[0] if x.ndim == 2 else -1
-        errors = []
-        if x.ndim != 2 or x.shape[1] != len(NN_INPUTS):
-            errors.append(f"x must have shape (n, {len(NN_INPUTS)}) with columns {NN_INPUTS}, got {x.shape}")
-        if y.shape != (n, len(NN_OUTPUTS)):
-            errors.append(f"y must have shape ({n}, {len(NN_OUTPUTS)}) with columns {NN_OUTPUTS}, got {y.shape}")
-        if np.shape(self.trial) != (n,) or np.shape(self.in_round) != (n,):
-            errors.append(f"trial and in_round must have shape ({n},), got {np.shape(self.trial)} "
-                          f"and {np.shape(self.in_round)}")
-        if not errors and not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-            errors.append("x and y must be finite")
-        if errors:
-            raise ValueError("invalid NnDataset: " + "; ".join(errors))
-        object.__setattr__(self, "x", _readonly(x, np.float64))
-        object.__setattr__(self, "y", _readonly(y, np.float64))
-        object.__setattr__(self, "trial", _readonly(self.trial, np.int64))
-        object.__setattr__(self, "in_round", _readonly(self.in_round, bool))
-        object.__setattr__(self, "provenance", json.loads(json.dumps(dict(self.provenance))))
-
-    @property
-    def n_samples(self) -> int:
-        """n_s of Sec. IV."""
-        return int(self.x.shape[0])
-
-    def save(self, path: str | Path) -> Path:
-        """Write ``.npz`` (compressed) atomically: x, y, trial, in_round, provenance (JSON)."""
-        return save_npz_atomic(path, {"x": self.x, "y": self.y, "trial": self.trial, "in_round": self.in_round,
-                                      "provenance": np.array(json.dumps(self.provenance, sort_keys=True))},
-                               compress=True)
-
-    @classmethod
-    def load(cls, path: str | Path) -> NnDataset:
-        """Read a data set file; ValueError names the file and what is wrong with it."""
-        path = Path(path)
-        where = f"NN data set file {str(path)!r}"
-        if not path.is_file():
-            raise ValueError(f"{where} does not exist")
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {name: data[name] for name in data.files}
-        except Exception as exc:
-            raise ValueError(f"{where} is not a readable .npz file: {exc}") from None
-        missing = [k for k in ("x", "y", "trial", "in_round", "provenance") if k not in arrays]
-        if missing:
-            raise ValueError(f"{where} lacks arrays {missing}; a data set holds x, y, trial, in_round, provenance")
-        try:
-            provenance = json.loads(str(arrays["provenance"][()]))
-        except (json.JSONDecodeError, TypeError, ValueError, IndexError) as exc:
-            raise ValueError(f"{where}: provenance is not a JSON string: {exc}") from None
-        if not isinstance(provenance, dict) or provenance.get("format") != DATA_FORMAT:
-            raise ValueError(f"{where}: provenance format is not {DATA_FORMAT!r}")
-        try:
-            return cls(arrays["x"], arrays["y"], arrays["trial"], arrays["in_round"], provenance)
-        except ValueError as exc:
-            raise ValueError(f"{where}: {exc}") from None
 
 
 class _RecordingController:
@@ -246,8 +158,6 @@ class _RecordingController:
 
 def run_data_trial(config: NnDataConfig, trial: NnDataTrial) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Run one trial with the teacher; returns (rows (n, 7) = [X, Y], in_round (n,), summary)."""
-    from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
-
     params = Ar10TaskParams(targets_n=trial.targets_n, round_duration_s=config.round_duration_s,
                             control_dt_s=config.control_dt_s, finger_reference=config.finger_reference)
     task = Ar10TripodTask(trial.object_name, user=trial.user, controller=config.controller, params=params)
@@ -271,43 +181,44 @@ def run_data_trial(config: NnDataConfig, trial: NnDataTrial) -> tuple[np.ndarray
     return rows[keep], in_round[keep], summary
 
 
+def _runner_trial(trial: NnDataTrial) -> Trial:
+    """The runner's `Trial` of a data trial (its key names the cell in progress and errors)."""
+    case = {"object": trial.object_name, "targets": trial.targets_n, "user": trial.user}
+    return Trial("ar10-nn-data", "teacher", tuple(sorted(case.items())), trial.seed)
+
+
+def _run_runner_trial(config: NnDataConfig, trial: Trial, want_signals: bool) -> TrialResult:
+    """`run_trials`'s trial function: one `run_data_trial`, its arrays as the result's data."""
+    case = trial.case_dict
+    rows, in_round, summary = run_data_trial(config, NnDataTrial(case["object"], case["targets"], case["user"],
+                                                                 trial.seed))
+    return TrialResult(metrics={"samples": float(len(rows))}, data=(rows, in_round, summary))
+
+
 def generate_nn_dataset(config: NnDataConfig | None = None, jobs: int = 1, progress: bool = False) -> NnDataset:
     """Record the data set of Sec. IV over the grid of `config`, `jobs` trials at a time.
 
-    The result does not depend on `jobs`: samples are concatenated in the order of
-    `config.trials()`. Ctrl-C cancels pending trials and raises KeyboardInterrupt;
-    nothing is written (saving is `NnDataset.save`, which is atomic).
+    The trials run through `hapticsim.bench.runner.run_trials`. The result does not
+    depend on `jobs`: samples are concatenated in the order of `config.trials()`. A
+    trial that fails raises RuntimeError naming it and its error; Ctrl-C cancels pending
+    trials and raises KeyboardInterrupt; nothing is written (saving is `NnDataset.save`,
+    which is atomic).
     """
-    from hapticsim import __version__
-
     config = config or NnDataConfig()
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
-    trials = config.trials()
+    trials = [_runner_trial(t) for t in config.trials()]
     start = time.perf_counter()
-    results: list[Any] = [None] * len(trials)
-    bar = _bar(len(trials), progress)
-    try:
-        if jobs == 1 or len(trials) == 1:
-            for i, trial in enumerate(trials):
-                results[i] = run_data_trial(config, trial)
-                bar.update(1)
-        else:
-            pool = ProcessPoolExecutor(max_workers=min(jobs, len(trials)))
-            try:
-                pending = {pool.submit(run_data_trial, config, t): i for i, t in enumerate(trials)}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        results[pending.pop(future)] = future.result()
-                        bar.update(1)
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            pool.shutdown(wait=True)
-    finally:
-        bar.close()
+    finished: dict[str, tuple[np.ndarray, np.ndarray, dict[str, Any]]] = {}
+    records = run_trials(trials, functools.partial(_run_runner_trial, config), jobs=jobs, progress=progress,
+                         on_result=lambda trial, result: finished.__setitem__(trial.key, result.data),
+                         description="nn data")
+    failed = [r for r in records if r.get("status") != "ok"]
+    if failed:
+        raise RuntimeError(f"{len(failed)} data trial(s) failed; first {failed[0]['key']}: "
+                           f"{failed[0]['error'].splitlines()[0]}")
     wall_s = time.perf_counter() - start
+    results = [finished[t.key] for t in trials]
     rows = [r[0] for r in results]
     data = np.concatenate(rows) if rows else np.zeros((0, 7))
     trial_index = np.concatenate([np.full(len(r), i) for i, r in enumerate(rows)])
@@ -335,22 +246,6 @@ def generate_nn_dataset(config: NnDataConfig | None = None, jobs: int = 1, progr
                 "the teacher also used the force rate, which X does not hold (Sec. IV).",
     }
     return NnDataset(data[:, :4], data[:, 4:], trial_index, np.concatenate([r[1] for r in results]), provenance)
-
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _bar(total: int, enabled: bool):
-    if not enabled:
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc="nn data", unit="trial")
 
 
 def config_from_counts(controller: str = "fuzzy", n_seeds: int = 2, first_seed: int = 1000,
