@@ -25,7 +25,9 @@ from hapticsim.tuning.preferences import (
     SimulatedUserPreference,
     probit_preference,
 )
-from hapticsim.tuning.session import GlispSession, run_glisp_session, tune_command
+from hapticsim.commands import tune_command, tune_config_from_args
+from hapticsim.systems.ar10.tuning import load_session, start_session
+from hapticsim.tuning.session import run_glisp_session
 
 
 # ----- the QP of Eq. 21 ----------------------------------------------------------------
@@ -387,7 +389,7 @@ def test_tune_glisp_writes_a_session_and_loadable_params(tmp_path, capsys):
     assert session["kind"] == "hapticsim.tune.glisp" and len(session["history"]) == 8
     controller = make_force_controller(f"fuzzy:{tmp_path / 'params.json'}", 0.02)
     np.testing.assert_array_equal(controller.params.to_vector(),
-                                  GlispSession.load(tmp_path / "session.json").optimizer.best)
+                                  load_session(tmp_path / "session.json").optimizer.best)
 
 
 def test_tune_glisp_ctrl_c_then_resume_continues_exactly(tmp_path, capsys):
@@ -416,9 +418,7 @@ def test_tune_glisp_ctrl_c_then_resume_continues_exactly(tmp_path, capsys):
 
 def test_tune_glisp_interrupt_keeps_the_session(tmp_path):
     config_args = build_parser().parse_args(["tune", "glisp", "--queries", "6"])
-    from hapticsim.tuning.session import _config_from_args
-
-    session = GlispSession.start(_config_from_args(config_args, None))
+    session = start_session(tune_config_from_args(config_args, None))
 
     class Flaky:
         def __init__(self):
@@ -432,7 +432,7 @@ def test_tune_glisp_interrupt_keeps_the_session(tmp_path):
     path = tmp_path / "session.json"
     with pytest.raises(KeyboardInterrupt):
         run_glisp_session(session, Flaky(), path, report=lambda line: None)
-    kept = GlispSession.load(path)
+    kept = load_session(path)
     assert kept.optimizer.n_queries == 3 and len(kept.history) == 3
 
 

@@ -12,10 +12,14 @@ import os
 import sys
 from typing import Sequence
 
+from hapticsim._version import __version__
 from hapticsim.bench.options import positive_int
-
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
+from hapticsim.bench.runner import run_trials
+from hapticsim.commands import (add_calibrate_arguments, add_train_arguments, add_tune_arguments,
+                                calibrate_command, train_command, tune_command)
+from hapticsim.errors import EXIT_INTERRUPTED, EXIT_USAGE
+from hapticsim.recording import Recorder
+from hapticsim.registry import SYSTEMS, load_run, load_system, systems_with
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,9 +47,6 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hapticsim import __version__
-    from hapticsim.registry import SYSTEMS, load_run, load_system, systems_with
-
     parser = _Parser(prog="hapticsim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"hapticsim {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -67,29 +68,14 @@ def build_parser() -> argparse.ArgumentParser:
         sub.add_argument("--rerun-spawn", action="store_true", help="stream to a Rerun viewer")
         runner.add_arguments(sub)
 
-    from hapticsim.commands import add_calibrate_arguments, add_train_arguments
-
     add_calibrate_arguments(commands.add_parser("calibrate", help="calibrate a user's myocontrol (NMF)"))
     train_help = "train a learned controller (nn: the NN force controller of Sec. IV)"
     add_train_arguments(commands.add_parser("train", help=train_help, description=train_help))
-    from hapticsim.tuning.session import add_tune_arguments
-
     add_tune_arguments(commands.add_parser("tune", help="tune a controller from preferences (GLISp)"))
-    for name, text in _LATER_COMMANDS.items():
-        sub = commands.add_parser(name, help=text)
-        sub.add_argument("target", nargs="?", help="what to " + name)
     return parser
 
 
-#: Commands whose targets arrive with later work (none left).
-_LATER_COMMANDS: dict[str, str] = {}
-
-
 def _run_bench(args: argparse.Namespace) -> int:
-    from hapticsim.registry import load_system
-    from hapticsim.bench.runner import run_trials
-    from hapticsim.recording import Recorder
-
     system = load_system(args.system)
     trials, trial_fn = system.build(args)
     recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
@@ -132,22 +118,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             if args.system is None:
                 parser.error("run needs a SYSTEM")
-            from hapticsim.registry import load_run
-
             return load_run(args.system).run(args)
         if args.command == "calibrate":
-            from hapticsim.commands import calibrate_command
-
             return calibrate_command(args)
         if args.command == "tune":
-            from hapticsim.tuning.session import tune_command
-
             return tune_command(args)
         if args.command == "train":
-            from hapticsim.commands import train_command
-
             return train_command(args)
-        parser.error(f"'{args.command}' has no targets available in this version")
+        parser.error(f"unknown command {args.command!r}")
     except (ValueError, FileNotFoundError, FileExistsError) as exc:
         if os.environ.get("HAPTICSIM_DEBUG"):
             raise

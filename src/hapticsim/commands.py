@@ -1,13 +1,40 @@
-"""`hapticsim calibrate` and `hapticsim train` (the AR10 testbed's person and NN controller)."""
+"""`hapticsim calibrate`, `hapticsim train` and `hapticsim tune` (the AR10 testbed's person,
+NN controller and GLISp tuning).
+
+Each command is a pair: `add_<name>_arguments(parser)` and `<name>_command(args) -> int`
+(an exit code of `hapticsim.errors`). User mistakes raise ValueError/ConfigError, which
+the CLI prints as one line.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 
+from hapticsim.bench.options import csv_list, positive_int
+from hapticsim.controllers.nn import NnTrainConfig, default_model_path, train_nn
+from hapticsim.controllers.nn_dataset import NnDataset
+from hapticsim.errors import EXIT_INTERRUPTED, ConfigError
+from hapticsim.human import SimulatedPerson, user_preset
+from hapticsim.recording import Recorder, SignalBuffer
+from hapticsim.systems.ar10.nn_data import config_from_counts, generate_nn_dataset
+from hapticsim.systems.ar10.tuning import TuneGlispConfig, load_session, make_source, start_session
+from hapticsim.tuning.session import GlispSession, atomic_write_json, format_cost, run_glisp_session
+
+
+def _add_rerun_option(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument("--rerun", default=None, metavar="FILE.rrd",
+                        help=f"save a Rerun recording of {what} (no viewer needed)")
+
+
+# ----- calibrate -----------------------------------------------------------------------------
 def add_calibrate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("what", choices=["myocontrol"], help="what to calibrate")
     parser.add_argument("--user", default="typical", help="simulated user preset (default: typical)")
@@ -17,10 +44,6 @@ def add_calibrate_arguments(parser: argparse.ArgumentParser) -> None:
 
 def calibrate_command(args: argparse.Namespace) -> int:
     """Phase 1 of Sec. V-A: two open/close cycles, NMF (Eq. 2), c_scale and c_offset (Eq. 4)."""
-    import numpy as np
-
-    from hapticsim.human import SimulatedPerson, user_preset
-
     person = SimulatedPerson(user_preset(args.user), np.random.default_rng(args.seed))
     calibration = person.calibrate()
     data = calibration.to_dict()
@@ -31,10 +54,8 @@ def calibrate_command(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----- train nn ------------------------------------------------------------------------------
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    from hapticsim.bench.options import positive_int
-    from hapticsim.controllers.nn import NnTrainConfig
-
     defaults = NnTrainConfig()
     parser.add_argument("target", choices=["nn"], help="what to train: nn, the NN force controller (Sec. IV)")
     parser.add_argument("--data", default=None, metavar="FILE.npz",
@@ -49,8 +70,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="episode seeds per object and user when generating (default: 2)")
     parser.add_argument("--first-seed", type=int, default=None,
                         help="first episode seed (default: 1000, away from the bench's seeds 0..N-1)")
-    parser.add_argument("--objects", default=None, help="objects, comma-separated (default: cube,cylinder,sphere)")
-    parser.add_argument("--users", default=None,
+    parser.add_argument("--objects", type=csv_list(str), default=None,
+                        help="objects, comma-separated (default: cube,cylinder,sphere)")
+    parser.add_argument("--users", type=csv_list(str), default=None,
                         help="user presets, comma-separated (default: typical,elderly,novice)")
     parser.add_argument("--duration", type=float, default=None, help="round duration [s] (default: 30)")
     parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -63,16 +85,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="nn_model.npz", metavar="FILE.npz",
                         help="model file to write (default: ./nn_model.npz; the packaged default is "
                              "regenerated with --out src/hapticsim/data/nn_default.npz)")
+    _add_rerun_option(parser, "the train and test loss per epoch (entities train/nn/*)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
-
-
-def _names(text: str | None) -> tuple[str, ...] | None:
-    if text is None:
-        return None
-    names = tuple(t.strip() for t in text.split(",") if t.strip())
-    if not names:
-        raise ValueError(f"expected a comma-separated list of names, got {text!r}")
-    return names
 
 
 def data_path_for(model_path: Path) -> Path:
@@ -82,12 +96,20 @@ def data_path_for(model_path: Path) -> Path:
     own data folder (regenerating the packaged default): everything there ships in the
     wheel, so the data set goes to the current directory instead.
     """
-    from hapticsim.controllers.nn import default_model_path
-
     name = model_path.stem + "_data.npz"
     if model_path.parent.resolve() == default_model_path().parent.resolve():
         return Path(name)
     return model_path.with_name(name)
+
+
+def send_training_history(recorder: Recorder, history: dict[str, list[float]], prefix: str = "train/nn") -> None:
+    """Log `NnTrainResult.history` to Rerun: ``prefix/{epoch,train_mse_std,test_mse_std}``
+    over the wall time of each epoch (the ``step`` sequence counts epochs from 0)."""
+    log = SignalBuffer()
+    for epoch, (wall_s, train, test) in enumerate(zip(history["wall_s"], history["train_mse_std"],
+                                                      history["test_mse_std"]), start=1):
+        log.add(wall_s, epoch=epoch, train_mse_std=train, test_mse_std=test)
+    recorder.send_buffer(prefix, log)
 
 
 def train_command(args: argparse.Namespace) -> int:
@@ -96,15 +118,9 @@ def train_command(args: argparse.Namespace) -> int:
     Both files are written atomically: Ctrl-C leaves no half-written file, and an
     interruption during training keeps the finished data set (exit 130).
     """
-    import sys
-    import time
-
-    from hapticsim.cli import EXIT_INTERRUPTED
-    from hapticsim.controllers.nn import NnTrainConfig, train_nn
-    from hapticsim.systems.ar10.nn_data import NnDataset, config_from_counts, generate_nn_dataset
-
     out = Path(args.out)
-    for option, path in (("--out", out), ("--data-out", Path(args.data_out or out))):
+    for option, path in (("--out", out), ("--data-out", Path(args.data_out or out)),
+                         ("--rerun", Path(args.rerun or out))):
         if not path.parent.is_dir():
             raise ValueError(f"{option} {str(path)!r}: folder {str(path.parent)!r} does not exist")
     config = NnTrainConfig(epochs=args.epochs, seed=args.seed)
@@ -125,7 +141,7 @@ def train_command(args: argparse.Namespace) -> int:
             data_config = config_from_counts(
                 controller=args.controller or "fuzzy", n_seeds=args.seeds or 2,
                 first_seed=1000 if args.first_seed is None else args.first_seed,
-                objects=_names(args.objects), users=_names(args.users),
+                objects=args.objects, users=args.users,
                 round_duration_s=30.0 if args.duration is None else args.duration)
             n_trials = len(data_config.trials())
             print(f"generating data: {n_trials} trials with {data_config.controller} "
@@ -143,8 +159,106 @@ def train_command(args: argparse.Namespace) -> int:
               f"train {mse['train_mse']:.3g} / test {mse['test_mse']:.3g} (rad/s per unit sigma)^2")
         result.model.save(out)
         print(f"model: {out} (total wall time {time.perf_counter() - start_all:.1f} s)")
+        if args.rerun:
+            recorder = Recorder(args.rerun)
+            try:
+                send_training_history(recorder, result.history)
+            finally:
+                recorder.close()
+            print(f"rerun recording: {args.rerun}")
     except KeyboardInterrupt:
         kept = f"; kept {', '.join(written)}" if written else "; nothing was written"
         print(f"\nhapticsim: interrupted{kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    return 0
+
+
+# ----- tune glisp ----------------------------------------------------------------------------
+def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
+    """`hapticsim tune glisp ...` (the TARGET subcommands of `tune`)."""
+    targets = parser.add_subparsers(dest="target", metavar="TARGET", parser_class=type(parser))
+    help_text = "tune the fuzzy controller's M (Eq. 16) from pairwise preferences (GLISp, Sec. III-B)"
+    glisp = targets.add_parser("glisp", help=help_text, description=help_text)
+    glisp.add_argument("--queries", type=int, default=None, help="preferences to collect (default: 20)")
+    glisp.add_argument("--object", default=None, help="cube | cylinder | sphere (default: sphere)")
+    glisp.add_argument("--user", default=None, help="simulated user preset (default: typical)")
+    glisp.add_argument("--seed", type=int, default=None, help="base seed (default: 0)")
+    glisp.add_argument("--duration", type=float, default=None, help="round duration in s (default: 30)")
+    glisp.add_argument("--session", default="glisp_session.json", metavar="FILE.json",
+                       help="session file, rewritten after every answer (default: glisp_session.json)")
+    glisp.add_argument("--resume", action="store_true", help="continue the session in --session")
+    glisp.add_argument("--interactive", action="store_true",
+                       help="answer each query yourself at the terminal (b/e/w) after seeing both rounds")
+    glisp.add_argument("--out", default="glisp_params.json", metavar="PARAMS.json",
+                       help="where the best FuzzyParams go (default: glisp_params.json)")
+    _add_rerun_option(glisp, "each query's costs, the best cost so far and the answer (entities tune/glisp/*)")
+
+
+_OPTION_FIELDS = {"object": "object_name", "user": "user", "seed": "seed", "duration": "duration_s"}
+
+
+def tune_config_from_args(args: argparse.Namespace, stored: TuneGlispConfig | None) -> TuneGlispConfig:
+    """The session's config: from the options (new session), or the stored one (resume),
+    where an option that differs from the stored value is an error and --queries may grow it."""
+    if stored is None:
+        values = {"queries": 20 if args.queries is None else args.queries}
+        for option, name in _OPTION_FIELDS.items():
+            if getattr(args, option) is not None:
+                values[name] = getattr(args, option)
+        return TuneGlispConfig(**values)
+    for option, name in _OPTION_FIELDS.items():
+        given = getattr(args, option)
+        if given is not None and given != getattr(stored, name):
+            raise ConfigError(f"--{option} {given} differs from the session's {getattr(stored, name)!r}; "
+                              "drop it to resume, or start a new --session")
+    if args.queries is None:
+        return stored
+    return TuneGlispConfig(**{**stored.to_dict(), "queries": args.queries})
+
+
+def tune_command(args: argparse.Namespace, evaluate: Callable[[np.ndarray, int], float] | None = None) -> int:
+    """Run `hapticsim tune glisp`; `evaluate(x, seed)` replaces the AR10 rounds (tests).
+
+    At the end the best FuzzyParams go to ``--out``, which
+    ``hapticsim bench ar10 --controllers fuzzy:PATH`` loads.
+    """
+    if args.target != "glisp":
+        raise ConfigError("tune needs a TARGET; valid: glisp")
+    session_path, out_path = Path(args.session), Path(args.out)
+    if args.queries is not None and args.queries < 1:
+        raise ConfigError(f"--queries must be >= 1, got {args.queries}")
+    if args.resume:
+        session = load_session(session_path)
+        session = GlispSession(tune_config_from_args(args, session.config), session.optimizer,
+                               session.params_type, session.history, session.source_state)
+        print(f"resuming {session_path}: {session.optimizer.n_queries} of {session.config.queries} "
+              "queries answered")
+    else:
+        if session_path.exists():
+            raise ConfigError(f"session file {str(session_path)!r} exists: pass --resume to continue it "
+                              "or choose another --session")
+        session = start_session(tune_config_from_args(args, None))
+    config = session.config
+    source = make_source(config, args.interactive, evaluate)
+    print(f"GLISp tuning of the fuzzy M (11 parameters, Eq. 16): {config.queries} queries, object "
+          f"{config.object_name}, user {config.user}, {config.duration_s:g} s rounds, seed {config.seed}; "
+          f"session {session_path}")
+    print("cost of a round = thumb-force RMSE [N], + 1 N if the object dropped")
+    recorder = Recorder(args.rerun)
+    try:
+        run_glisp_session(session, source, session_path, report=lambda line: print(line, flush=True),
+                          recorder=recorder)
+    except (KeyboardInterrupt, EOFError):
+        print(f"\nhapticsim: interrupted; {session.optimizer.n_queries} answers kept in {session_path} "
+              "(continue with --resume)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        recorder.close()
+    params = session.best_params()
+    atomic_write_json(out_path, params.to_dict())
+    print(f"best: sample {session.optimizer.best_index}, RMSE {format_cost(session.best_cost)} in its latest round")
+    print(f"params: {out_path} (hapticsim bench ar10 --controllers fuzzy:{out_path})")
+    print(f"session: {session_path}")
+    if args.rerun:
+        print(f"rerun recording: {args.rerun}")
     return 0
