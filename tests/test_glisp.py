@@ -2,6 +2,9 @@
 Eq. 19/23, the optimizer loop, persistence, the preference sources and `hapticsim tune glisp`."""
 
 import json
+import re
+import subprocess
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -27,7 +30,8 @@ from hapticsim.tuning.preferences import (
 )
 from hapticsim.commands import tune_command, tune_config_from_args
 from hapticsim.systems.ar10.tuning import load_session, start_session
-from hapticsim.tuning.session import run_glisp_session
+from hapticsim.tuning.session import RERUN_SIGNALS, GlispSession, run_glisp_session
+from conftest import rerun_cli
 
 
 # ----- the QP of Eq. 21 ----------------------------------------------------------------
@@ -390,6 +394,74 @@ def test_tune_glisp_writes_a_session_and_loadable_params(tmp_path, capsys):
     controller = make_force_controller(f"fuzzy:{tmp_path / 'params.json'}", 0.02)
     np.testing.assert_array_equal(controller.params.to_vector(),
                                   load_session(tmp_path / "session.json").optimizer.best)
+
+
+def test_tune_glisp_logs_each_query_to_rerun(tmp_path, capsys):
+    rrd = tmp_path / "tune.rrd"
+    assert _tune(tmp_path, "--queries", "5", "--rerun", str(rrd)) == 0
+    assert f"rerun recording: {rrd}" in capsys.readouterr().out
+    rerun = rerun_cli()
+    assert rerun is not None, "rerun-sdk installs the rerun CLI"
+    verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    printed = subprocess.run([rerun, "rrd", "print", "-v", str(rrd)], capture_output=True, text=True).stdout
+    for entity in RERUN_SIGNALS:
+        assert re.search(rf"with 5 rows .* - /tune/glisp/{entity} ", printed), (entity, printed)
+
+
+def test_session_is_generic_over_the_tuned_parameters(tmp_path):
+    """tuning/ knows no system: a session tunes any parameter class with a box and a vector form."""
+
+    @dataclass(frozen=True)
+    class Quadratic:
+        a: float = 0.9
+        b: float = -0.9
+
+        @staticmethod
+        def bounds():
+            return np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+
+        @classmethod
+        def from_vector(cls, x):
+            return cls(float(x[0]), float(x[1]))
+
+        def to_vector(self):
+            return np.array([self.a, self.b])
+
+        @staticmethod
+        def repair(x):
+            return np.asarray(x, dtype=np.float64)
+
+        @staticmethod
+        def is_valid(x):
+            return True
+
+        def to_dict(self):
+            return {"a": self.a, "b": self.b}
+
+    @dataclass(frozen=True)
+    class Config:
+        queries: int = 12
+        seed: int = 1
+
+        def to_dict(self):
+            return {"queries": self.queries, "seed": self.seed}
+
+        @classmethod
+        def from_dict(cls, data):
+            return cls(**data)
+
+    def cost(x, seed):
+        return float(np.sum((np.asarray(x) - 0.25) ** 2)) + 0.01
+
+    path = tmp_path / "session.json"
+    session = GlispSession.start(Config(), Quadratic)
+    run_glisp_session(session, SimulatedUserPreference(evaluate=cost, seed=1, noise_rel=0.0, jnd_rel=0.0),
+                      path, report=lambda line: None)
+    kept = GlispSession.load(path, Config, Quadratic)
+    assert kept.config == Config() and len(kept.history) == 12
+    assert json.loads(path.read_text())["best"]["params"] == kept.best_params().to_dict()
+    assert cost(kept.best_params().to_vector(), 0) < cost(Quadratic().to_vector(), 0)
 
 
 def test_tune_glisp_ctrl_c_then_resume_continues_exactly(tmp_path, capsys):

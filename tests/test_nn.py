@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -26,7 +27,11 @@ from hapticsim.controllers.nn import (
     save_npz_atomic,
     train_nn,
 )
-from hapticsim.systems.ar10.nn_data import DATA_FORMAT, NnDataConfig, NnDataset, generate_nn_dataset
+from conftest import rerun_cli
+from hapticsim.commands import data_path_for
+from hapticsim.controllers.nn_dataset import DATA_FORMAT, NnDataset
+from hapticsim.systems.ar10 import nn_data
+from hapticsim.systems.ar10.nn_data import NnDataConfig, generate_nn_dataset, run_data_trial
 from hapticsim.systems.ar10.task import finger_references
 
 torch = pytest.importorskip("torch")
@@ -191,9 +196,22 @@ def test_train_command_twice_gives_identical_weights(tmp_path, capsys):
     assert "--controller" in capsys.readouterr().err
 
 
-def test_generated_data_goes_beside_the_model_but_never_into_the_package(tmp_path):
-    from hapticsim.commands import data_path_for
+def test_train_cli_logs_the_loss_per_epoch_to_rerun(tmp_path, capsys):
+    data = synthetic_dataset(200).save(tmp_path / "data.npz")
+    rrd = tmp_path / "train.rrd"
+    assert main(["train", "nn", "--data", str(data), "--epochs", "4", "--out", str(tmp_path / "m.npz"),
+                 "--rerun", str(rrd), "--no-progress"]) == 0
+    assert f"rerun recording: {rrd}" in capsys.readouterr().out
+    rerun = rerun_cli()
+    assert rerun is not None, "rerun-sdk installs the rerun CLI"
+    verify = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    printed = subprocess.run([rerun, "rrd", "print", "-v", str(rrd)], capture_output=True, text=True).stdout
+    for entity in ("train_mse_std", "test_mse_std", "epoch"):
+        assert re.search(rf"with 4 rows .* - /train/nn/{entity} ", printed), (entity, printed)
 
+
+def test_generated_data_goes_beside_the_model_but_never_into_the_package(tmp_path):
     assert data_path_for(tmp_path / "m.npz") == tmp_path / "m_data.npz"
     assert data_path_for(default_model_path()) == Path("nn_default_data.npz")
 
@@ -238,6 +256,23 @@ def test_data_generator_tiny_run(tmp_path):
     loaded = NnDataset.load(data.save(tmp_path / "d.npz"))
     assert np.array_equal(loaded.x, data.x) and np.array_equal(loaded.y, data.y)
     assert loaded.provenance == prov
+
+
+def test_data_set_through_the_runner_equals_the_trials_run_one_by_one():
+    """`generate_nn_dataset` runs its trials through `bench.runner.run_trials`; whatever the
+    number of jobs, the samples are those of `run_data_trial` over `config.trials()`, in order
+    (what the generator did before it used the runner)."""
+    config = NnDataConfig(objects=("sphere", "cube"), users=("typical",), seeds=(3, 4), round_duration_s=1.0)
+    runs = [run_data_trial(config, trial) for trial in config.trials()]
+    rows = np.concatenate([r[0] for r in runs])
+    for jobs in (1, 2):
+        data = generate_nn_dataset(config, jobs=jobs)
+        assert data.x.tobytes() == rows[:, :4].tobytes() and data.y.tobytes() == rows[:, 4:].tobytes()
+        assert np.array_equal(data.trial, np.concatenate([np.full(len(r[0]), i) for i, r in enumerate(runs)]))
+        assert np.array_equal(data.in_round, np.concatenate([r[1] for r in runs]))
+        assert data.provenance["trials"] == [r[2] for r in runs]
+    # the container moved down into controllers; the old import path still names it
+    assert nn_data.NnDataset is NnDataset and nn_data.DATA_FORMAT == DATA_FORMAT
 
 
 def test_data_config_rejects_bad_input():
