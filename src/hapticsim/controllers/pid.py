@@ -8,7 +8,7 @@ One vectorised core, `PidLaw`, with
     instead of growing, and its state is always kept inside the output range.
 
 It is used two ways:
-  (a) `PidGainScheduler` (a `ForceController`, name "pid"): the person still closes the
+  (a) `PidGainScheduler` (a `ForceController`, name "pid_gains"): the person still closes the
       loop through sigma; PID only schedules each finger's gain,
       K_i = clip(K0 + PID(e_i), 0, K_max), e_i = F_ref - |f_i|. Below the reference the
       gain rises (the person's closing acts faster), at the reference it settles near
@@ -21,7 +21,7 @@ It is used two ways:
       Eq. 10. Default gains kp = ki = 1.5 put the loop's crossover near 5 rad/s for the
       model's ~3 N/s per unit sigma at the contact gain (our choice, not from a paper).
 
-The gain scheduler (a) is registered as "pid_gains": because the gain K only scales the
+The gain scheduler (a) is not the baseline: because the gain K only scales the
 person's signed command, a signed-error PID that drives K to 0 above the reference
 also stops the person opening the hand; it is kept for study, not as the baseline.
 """
@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 
 from hapticsim.controllers.base import tripod_inputs
-
 from hapticsim.controllers.fuzzy import RateEstimator
 
 __all__ = ["PidGains", "PidLaw", "PidGainScheduler", "PidSigmaController"]
@@ -209,12 +208,16 @@ class PidSigmaController:
     pushes through. A non-finite reading gives sigma 0 with the state untouched.
 
     Arguments:
-        gains: default kp=0.5 /N, ki=0.5 /(N s), kd=0 (our choices: 1 N below the
-            reference commands sigma 0.5, full closure speed).
+        gains: default kp=1.5 /N, ki=1.5 /(N s), kd=0 (our choices, see the module
+            docstring: 1/3 N below the reference already commands sigma 0.5, full
+            closure speed).
         dt_s: control period [s].
         sigma_limit: output bound, default 0.5 (the range of Eq. 4).
         finger: index of the finger whose error is used, default 0 (thumb).
         derivative_cutoff_hz: low-pass cutoff of d|f|/dt [Hz] (None: unfiltered).
+        dead_zone_compensation: added to |u| (sign kept) once |u| exceeds
+            `compensation_threshold` (0.01), inverting the Eq. 6 dead zone; default 0.1,
+            in [0, sigma_limit); 0 turns the inversion off.
     """
 
     name: str = "pid"

@@ -21,11 +21,6 @@ from typing import Any
 
 import numpy as np
 
-try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
-    from numpy._core.umath import clip as _clip
-except ImportError:  # pragma: no cover - other numpy layouts
-    _clip = np.clip
-
 __all__ = [
     "JOINT_NAMES",
     "FINGER_JOINTS",
@@ -316,6 +311,9 @@ class SynergyHandLaw:
         q = self._velocity(float(sigma_input), gains)
         q *= self.dt_s
         q += self._q  # Q_ref + dQ_ref/dt dt_s
-        _clip(q, self.joint_lower, self.joint_upper, out=q)  # np.clip, in place
+        # np.clip in place as two public ufuncs (valid since joint_lower < joint_upper), the same
+        # numbers: 2.1 us against np.clip's 4.5 us on a 12-element array (numpy 2.4).
+        np.maximum(q, self.joint_lower, out=q)
+        np.minimum(q, self.joint_upper, out=q)
         self._q = q
         return q.copy()

@@ -49,7 +49,8 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.linalg import lu_factor, lu_solve
+from scipy.optimize import lsq_linear, minimize
 
 __all__ = [
     "RBF_KINDS",
@@ -309,8 +310,6 @@ def _polish(c: np.ndarray, labels: np.ndarray, tight: np.ndarray, violated: np.n
     beta_fixed = -(rows[violated].T @ y_signed[violated]) / reg  # due to the violated ones
     new_beta = beta_fixed
     if np.any(tight):
-        from scipy.optimize import lsq_linear
-
         # beta = beta_fixed + rt^T u with rt beta = target: a least-norm correction, solved
         # on rt itself (not its Gram matrix, which would square the condition number).
         rt = rows[tight]
@@ -344,8 +343,6 @@ def _interior_point(p_diag: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndar
     multipliers z >= 0 and the iterations used. x = 0 must be strictly feasible
     (b > 0), which the caller arranges.
     """
-    from scipy.linalg import lu_factor, lu_solve
-
     n, m = a.shape[1], a.shape[0]
     x = np.zeros(n)
     s = b - a @ x
@@ -514,7 +511,7 @@ def _few_blas_threads():
     """One BLAS thread while proposing: these matrices are small (< 200 x 200), and on a
     busy machine multithreaded BLAS made each step several times slower. Uses
     threadpoolctl when it is installed; otherwise changes nothing."""
-    try:
+    try:  # an optional dependency
         from threadpoolctl import threadpool_limits
     except ImportError:
         return contextlib.nullcontext()
