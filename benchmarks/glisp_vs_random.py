@@ -32,6 +32,8 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small dense algebra: threads only cost here
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import io  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -115,6 +117,7 @@ def run_random(problem: Problem, budget: int, judge: Judge, seed: int, settings:
 
 
 def _import_glis():
+    """The reference GLISp implementation (the optional `glis` package), or None."""
     try:
         import pyDOE  # noqa: F401
     except ImportError:
@@ -131,9 +134,6 @@ def _import_glis():
 
 
 def run_glis(problem: Problem, budget: int, judge: Judge, seed: int, settings: dict) -> np.ndarray:
-    import contextlib
-    import io
-
     solvers = _import_glis()
     rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
     lhs, pso = solvers.lhs, solvers.pso

@@ -17,6 +17,10 @@ import argparse
 import time
 
 import numpy as np
+import torch
+
+from hapticsim.controllers import FuzzyController, NnForceController, NnModel
+from hapticsim.controllers.nn import default_model_path
 
 
 def best_per_call_us(fn, calls: int, repeats: int) -> float:
@@ -35,11 +39,6 @@ def main() -> None:
     parser.add_argument("--calls", type=int, default=5000)
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
-
-    import torch
-
-    from hapticsim.controllers import FuzzyController, NnForceController, NnModel
-    from hapticsim.controllers.nn import default_model_path
 
     model = NnModel.load(args.model or default_model_path())
     controller = NnForceController(model, 0.02)

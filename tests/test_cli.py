@@ -1,5 +1,6 @@
 """The CLI contract: help, version, and one-line errors with exit code 2."""
 
+import json
 import subprocess
 import sys
 
@@ -7,6 +8,7 @@ import pytest
 
 import hapticsim
 from hapticsim.cli import main
+from hapticsim.human import MyocontrolCalibration
 
 
 def run_cli(*args):
@@ -51,8 +53,6 @@ def test_run_ar10_prints_metrics_and_saves_a_figure(tmp_path):
     figure = tmp_path / "trial.png"
     result = run_cli("run", "ar10", "--controller", "heuristic", "--duration", "2", "--figure", str(figure))
     assert result.returncode == 0, result.stderr
-    import json
-
     metrics = json.loads(result.stdout[: result.stdout.rindex("}") + 1])
     assert metrics["dropped"] == 0.0 and metrics["rmse_n"] > 0
     assert figure.stat().st_size > 10_000 and figure.read_bytes()[:4] == b"\x89PNG"
@@ -62,10 +62,6 @@ def test_calibrate_saves_a_calibration_file(tmp_path):
     out = tmp_path / "cal.json"
     result = run_cli("calibrate", "myocontrol", "--user", "novice", "--out", str(out))
     assert result.returncode == 0, result.stderr
-    import json
-
     data = json.loads(out.read_text())
     assert data["c_scale"] < 0  # flexion (closing) maps to positive sigma_input
-    from hapticsim.human import MyocontrolCalibration
-
     MyocontrolCalibration.from_dict(data)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 from scipy.special import ndtr
 
 from hapticsim.cli import build_parser, main
@@ -101,8 +102,6 @@ def test_qp_objective_not_beaten_by_feasible_perturbations():
 
 
 def test_qp_agrees_with_slsqp_on_a_small_problem():
-    from scipy.optimize import minimize
-
     rows, labels = _random_problem(4, n=8, dim=2, equal_every=4)
     sep, reg = 0.1, 1e-2
     fit = solve_preference_qp(rows, labels, sep, reg)

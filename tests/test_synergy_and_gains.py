@@ -246,7 +246,6 @@ def test_pid_sigma_inverts_the_dead_zone():
     c = PidSigmaController(PidGains(kp=1.0), dt_s=0.02)
     sigma = c(1.0, np.array([0.95, 0.5, 0.5]))  # u = 0.05 -> 0.05 + 0.1
     assert sigma == pytest.approx(0.15)
-    from hapticsim.controllers import dead_zone
     assert float(dead_zone(sigma, -0.1, 0.1)) == pytest.approx(0.05)
 
 
