@@ -12,15 +12,21 @@ it in a fresh interpreter, so nothing this test process imported counts.
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import pkgutil
 import subprocess
 import sys
 import textwrap
+import tomllib
 from pathlib import Path
 
 import pytest
 
-pytest.importorskip("importlinter", reason="import-linter is in the test extra: pip install -c constraints.txt -e .[test]")
+import hapticsim
+
+needs_linter = pytest.mark.skipif(importlib.util.find_spec("importlinter") is None,
+                                  reason="import-linter is in the test extra: pip install -c constraints.txt -e .[test]")
 
 ROOT = Path(__file__).resolve().parents[1]
 _LINT = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
@@ -33,11 +39,23 @@ def lint_imports(config: Path, python_path: Path) -> subprocess.CompletedProcess
                           capture_output=True, text=True, timeout=120, env=env, cwd=config.parent)
 
 
+@needs_linter
 def test_hapticsim_keeps_its_import_contracts():
     result = lint_imports(ROOT / "pyproject.toml", ROOT / "src")
     report = result.stdout + result.stderr
     assert "Contracts: 3 kept, 0 broken." in report, report
     assert result.returncode == 0, report
+
+
+def test_every_module_of_the_package_root_sits_in_a_layer():
+    """A new top-level module or package (a replay backend, hw/) must be given a layer, or
+    the layers contract would not constrain it at all."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    (layers,) = [c["layers"] for c in config["contracts"] if c["type"] == "layers"]
+    layered = {name.strip() for layer in layers for name in layer.replace(":", "|").split("|")}
+    modules = {f"hapticsim.{m.name}" for m in pkgutil.iter_modules(hapticsim.__path__)}
+    assert modules - layered == set(), "place these in the layers contract of pyproject.toml"
+    assert layered - modules == set(), "the layers contract names modules that do not exist"
 
 
 def _package(root: Path, files: dict[str, str]) -> None:
@@ -71,6 +89,7 @@ ancestors = ["toy"]
 """
 
 
+@needs_linter
 @pytest.mark.parametrize("forbidden, broken", [
     ({"toy/low/__init__.py": "from toy.high import a\n"}, ("layers", "no cycles")),
     ({"toy/high/a.py": "from toy.high import b\n", "toy/high/b.py": "from toy.high import a\n"},

@@ -1,5 +1,6 @@
 """The bench runner: results appended per trial, resume, and no finished trial lost on Ctrl-C."""
 
+import functools
 import json
 import os
 import signal
@@ -23,6 +24,13 @@ def square_trial(trial, want_signals):
                        time_s=t)
 
 
+def payload_trial(scale, trial, want_signals):
+    """A trial whose result carries data for the caller (a partial of it is pickled)."""
+    if trial.case_dict.get("fail"):
+        raise RuntimeError("boom")
+    return TrialResult(metrics={"n": 3.0}, data=np.full(3, scale * trial.seed))
+
+
 def grid(seeds=3):
     return make_trials("toy", ["a", "b"], [{"x": 1}, {"x": 2}], range(seeds))
 
@@ -39,6 +47,20 @@ def test_results_file_has_one_record_per_trial(tmp_path):
     by_key = {r["key"]: r for r in on_disk}
     for trial in grid():
         assert by_key[trial.key]["metrics"]["value"] == trial.seed ** 2 + trial.case_dict["x"]
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_on_result_gets_each_finished_trials_data_in_this_process(jobs):
+    trials = make_trials("toy", ["a"], [{"x": 1}, {"x": 2, "fail": True}], range(4))
+    got = {}
+    records = run_trials(trials, functools.partial(payload_trial, 2.0), jobs=jobs, progress=False,
+                         on_result=lambda trial, result: got.__setitem__(trial.key, result.data))
+    ok = [t for t in trials if not t.case_dict.get("fail")]
+    assert set(got) == {t.key for t in ok}  # failed trials have no result
+    for trial in ok:
+        np.testing.assert_array_equal(got[trial.key], np.full(3, 2.0 * trial.seed))
+    assert sum(r["status"] == "error" for r in records) == 4
+    assert all("data" not in r for r in records)  # the payload is not written to the results file
 
 
 def test_resume_runs_only_missing_trials(tmp_path):
