@@ -56,20 +56,21 @@ class SessionConfig(Protocol):
 
 
 class TunableParams(Protocol):
-    """A parameter dataclass GLISp can search: a box, a vector form and a validity check
-    (`hapticsim.controllers.fuzzy.FuzzyParams` is one)."""
+    """A parameter dataclass GLISp can search (`hapticsim.controllers.fuzzy.FuzzyParams` is
+    one): defaults from ``cls()``, the box, a vector form, and a repair to the nearest
+    valid vector with its validity check, all callable on the class."""
 
-    @classmethod
-    def bounds(cls) -> tuple[np.ndarray, np.ndarray]: ...
+    @staticmethod
+    def bounds() -> tuple[np.ndarray, np.ndarray]: ...
 
     @classmethod
     def from_vector(cls, x: np.ndarray) -> TunableParams: ...
 
-    @staticmethod
-    def repair(x: np.ndarray) -> np.ndarray: ...
+    @classmethod
+    def repair(cls, x: np.ndarray) -> np.ndarray: ...
 
-    @staticmethod
-    def is_valid(x: np.ndarray) -> bool: ...
+    @classmethod
+    def is_valid(cls, x: np.ndarray) -> bool: ...
 
     def to_vector(self) -> np.ndarray: ...
 
