@@ -52,10 +52,12 @@ def test_every_module_of_the_package_root_sits_in_a_layer():
     the layers contract would not constrain it at all."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
     (layers,) = [c["layers"] for c in config["contracts"] if c["type"] == "layers"]
-    layered = {name.strip() for layer in layers for name in layer.replace(":", "|").split("|")}
+    names = [name.strip() for layer in layers for name in layer.replace(":", "|").split("|")]
+    optional = {name[1:-1] for name in names if name.startswith("(") and name.endswith(")")}
+    layered = {name for name in names if not name.startswith("(")} | optional
     modules = {f"hapticsim.{m.name}" for m in pkgutil.iter_modules(hapticsim.__path__)}
     assert modules - layered == set(), "place these in the layers contract of pyproject.toml"
-    assert layered - modules == set(), "the layers contract names modules that do not exist"
+    assert layered - optional - modules == set(), "the layers contract names modules that do not exist"
 
 
 def _package(root: Path, files: dict[str, str]) -> None:
