@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from hapticsim.controllers.exploration import ExplorationController, make_force_law
+from hapticsim.controllers.exploration import ContactReading, ExplorationController, make_force_law
 from hapticsim.controllers.mamdani import INPUT_LABELS, OUTPUT_LABELS, MamdaniFis, MamdaniParams
 from hapticsim.sensing.finger_kinematics import forward_kinematics, inverse_kinematics
 from hapticsim.sensing.ics import SOLVERS, IntrinsicContactSensor, TipEllipsoid, wrench_from_contact
@@ -161,7 +161,7 @@ def bench_kinematics_and_step(repeats: int) -> None:
 
         def step():
             t["n"] += 1
-            ctl.step(0.55, 0.2, -1.4, p, t["n"] * 0.01)
+            ctl(ContactReading(0.55, 0.2, -1.4, p, t["n"] * 0.01))
 
         print(f"  controller step ({law:5s})           {per_call_us(step, 2000, repeats):9.1f} us")
 

@@ -7,7 +7,7 @@ contact point that ICS finds with `sim.finger_truth`'s reference: the tip-side w
 point on the undeformed tip surface, in the tip frame {E} [mm]. ICS runs on:
 
   * contact wrench: the wrench of MuJoCo's contacts themselves (an ideal massless sensor);
-  * noise-free F/T: `plant.true_wrench()` (the F/T site: also sees the 5 g tip's inertia);
+  * noise-free F/T: `plant.truth.true_wrench()` (the F/T site: also sees the 5 g tip's inertia);
   * sensor model: the Nano17-like frame the env sees (filter, noise, quantisation).
 
 Why ICS is not exactly on the witness point (see `sim/finger_truth.py`): MuJoCo applies
@@ -57,7 +57,7 @@ def explore(obj: str, episodes: int, steps: int, target_n: float) -> dict[str, n
     env = gym.make("hapticsim/FingerExplore-v0", object=obj, target_force=target_n, max_steps=steps)
     u = env.unwrapped
     plant = u.plant
-    m, d = plant.model, plant.data
+    m, d = plant.truth.model, plant.truth.data
     probe = TipContactProbe(m)
     tip_body = m.body("finger_tip").id
     tip_mass = float(m.body_mass[tip_body])
@@ -79,7 +79,7 @@ def explore(obj: str, episodes: int, steps: int, target_n: float) -> dict[str, n
                     s.reset()
             else:
                 frame = u.frame
-                wrenches = (t.wrench_about(site_mm), plant.true_wrench(), (frame.force_n, frame.torque_n_m))
+                wrenches = (t.wrench_about(site_mm), plant.truth.true_wrench(), (frame.force_n, frame.torque_n_m))
                 try:
                     points = [s.estimate(*w).point_tip_mm for s, w in zip(sensors, wrenches)]
                 except (ValueError, AttributeError):  # no valid root / below min force

@@ -76,7 +76,7 @@ def episode(obj: str, step_mm: float, steps: int) -> dict:
                                                                 dtype=np.float32))
         n += 1
         if info["in_contact"]:
-            true_w.append(tuple(v.copy() for v in u.plant.true_wrench()))
+            true_w.append(tuple(v.copy() for v in u.plant.truth.true_wrench()))
             noisy_w.append((u.frame.force_n.copy(), u.frame.torque_n_m.copy()))
         if terminated or truncated:
             break
@@ -117,7 +117,7 @@ def main() -> None:
     env = make_env(obj, 100000)
     u = env.unwrapped
     plant = u.plant
-    m, d = plant.model, plant.data
+    m, d = plant.truth.model, plant.truth.data
     _, info = env.reset(seed=0)
     law, a_step = FuzzyForceLaw(), step_action(env, EPISODE_STEP_MM)
     info = advance(env, law, info, 100, a_step)

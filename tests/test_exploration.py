@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hapticsim.controllers.exploration import (
+    ContactReading,
     ExplorationController,
     ExplorationParams,
     FuzzyForceLaw,
@@ -194,7 +195,7 @@ def test_closed_loop_holds_the_force_on_a_spring_plate(law):
     forces = []
     for n in range(1500):
         fn = 1.0 * max(0.0, -p[1])
-        cmd = ctl.step(max(fn, 0.06), 0.5 * fn, DOWN, p, n * 0.01)
+        cmd = ctl(ContactReading(max(fn, 0.06), 0.5 * fn, DOWN, p, n * 0.01))
         p = cmd.next_position_mm
         forces.append(fn)
     metrics = exploration_metrics(np.array(forces), 0.6)

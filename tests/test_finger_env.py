@@ -10,6 +10,7 @@ from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.systems.finger.env import FingerExploreEnv
+from hapticsim.systems.finger.frames import FingerStart
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, FingerFrame, FingerMujocoPlant, FtSensorParams
 
 FAST = dict(max_steps=50)
@@ -74,7 +75,7 @@ def test_stage_modes_move_the_object():
         peak = np.zeros(3)
         for _ in range(300):  # 3 s
             frame = plant.step()
-            peak = np.maximum(peak, np.abs(plant.truth().stage_pos_m))
+            peak = np.maximum(peak, np.abs(plant.truth.stage_pos_m()))
         assert isinstance(frame, FingerFrame)
         for axis in range(3):
             if axis in axes:
@@ -85,17 +86,18 @@ def test_stage_modes_move_the_object():
 
 def test_frame_is_frozen_and_quantised():
     """One DAQ sample per period is on the Nano17 grid; 72 averaged resolve below a count."""
-    plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=1))
-    frame = plant.reset(seed=0, keyframe="touch")
+    touch = FingerStart(keyframe="touch")
+    plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=1), start=touch)
+    frame = plant.reset(seed=0)
     with pytest.raises(AttributeError):
         frame.time_s = 1.0
     counts = frame.force_n * 160.0
     assert np.allclose(counts, np.round(counts), atol=1e-9)
     readings = {}
     for n in (1, 72):
-        plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=n))
-        plant.reset(seed=0, keyframe="touch")
-        readings[n] = np.array([plant.step().force_n - plant.true_wrench()[0] for _ in range(200)])
+        plant = FingerMujocoPlant("smooth_plate", sensor=FtSensorParams(samples_per_period=n), start=touch)
+        plant.reset(seed=0)
+        readings[n] = np.array([plant.step().force_n - plant.truth.true_wrench()[0] for _ in range(200)])
     # averaging 72 dithered samples cuts the per-period error SD several-fold
     assert readings[72].std(axis=0).max() < 0.4 * readings[1].std(axis=0).max()
     counts = readings[72][:, 2] * 160.0
@@ -178,7 +180,7 @@ def test_2000_random_steps_stable(obj, stage):
     env = FingerExploreEnv(object=obj, stage=stage)
     episodes = _random_run(env, 2000)
     assert episodes >= 1
-    assert env.plant.warnings() == 0
+    assert env.plant.status().warnings == 0
     env.close()
 
 
@@ -186,7 +188,7 @@ def test_2000_random_steps_stable(obj, stage):
 def test_1e5_random_steps_stable():
     env = FingerExploreEnv(object="spring", stage="handheld")
     assert _random_run(env, 100_000, seed=5) >= 1
-    assert env.plant.warnings() == 0
+    assert env.plant.status().warnings == 0
     env.close()
 
 

@@ -4,8 +4,8 @@ The finger presses on an object and holds the force while the Fig. 10 guide move
 object 2-4 mm (stage "random"), at several tip poses (joint 2 turned from the keyframe,
 so the contact sits at different places on the tip) and stage offsets. Each control
 period, ICS runs on three wrenches: the wrench of the contacts themselves (an ideal,
-massless sensor), the plant's noise-free F/T (`true_wrench`) and the Nano17-like frame.
-The reference is `sim.finger_truth`: the tip-side witness point on the undeformed
+massless sensor), the plant's noise-free F/T (`plant.truth.true_wrench`) and the Nano17-like frame.
+The reference is `systems/finger/truth.py`: the tip-side witness point on the undeformed
 surface; see that module for why ICS is off it by (|dist|/2) |f_t| / |f_n| against the
 friction force, and why the mid-penetration `contact.pos` is the wrong reference.
 """
@@ -20,6 +20,7 @@ import pytest
 
 from hapticsim.sensing.finger_kinematics import forward_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor, TipEllipsoid
+from hapticsim.systems.finger.frames import FingerCommand, FingerStart
 from hapticsim.systems.finger.plant import FingerMujocoPlant
 from hapticsim.systems.finger.truth import TipContactProbe, ft_site_in_tip_frame
 
@@ -87,13 +88,13 @@ def start_pose(theta2: float, gap_mm: float = 2.0) -> np.ndarray:
 def press_and_hold(obj: str, dtheta2: float, offset_m: float, seconds: float = 2.6) -> Run:
     """Lower joint 1 until TARGET_N, then hold it (a slow integral loop on the true force)
     while the random stage slides the object; score every period above MIN_FORCE_N."""
-    plant = FingerMujocoPlant(obj, stage_mode="random")
-    plant.reset(seed=4, keyframe="hover", stage_x_offset_m=offset_m)
-    m, d = plant.model, plant.data
+    plant = FingerMujocoPlant(obj, stage_mode="random", start=FingerStart("hover", offset_m))
+    plant.reset(seed=4)
+    m, d = plant.truth.model, plant.truth.data
     probe = TipContactProbe(m)
     site_mm, _ = ft_site_in_tip_frame(m, d)
     ref = start_pose(float(d.qpos[1]) + dtheta2)
-    plant.apply(ref)
+    plant.apply(FingerCommand(ref))
     for _ in range(20):
         plant.step()
     tip_body = m.body("finger_tip").id
@@ -106,18 +107,18 @@ def press_and_hold(obj: str, dtheta2: float, offset_m: float, seconds: float = 2
     for _ in range(int(seconds / plant.control_dt_s)):
         frame = plant.step()
         t = probe.read(d)
-        stage.append(plant.truth().stage_pos_m[0])
+        stage.append(plant.truth.stage_pos_m()[0])
         fn = 0.0 if t is None else t.normal_force_n
         pressing = pressing and fn < TARGET_N
         # approach at 1 mrad per period (0.5 in contact), then integral force hold
         ref[0] -= (1e-3 if fn < 0.05 else 5e-4) if pressing else 1e-3 * (TARGET_N - fn)
-        plant.apply(ref)
+        plant.apply(FingerCommand(ref))
         if t is None or fn < MIN_FORCE_N:
             for s in sensors:
                 s.reset()
             continue
         other = max(other, t.other_contacts)
-        wrenches = (t.wrench_about(site_mm), plant.true_wrench(), (frame.force_n, frame.torque_n_m))
+        wrenches = (t.wrench_about(site_mm), plant.truth.true_wrench(), (frame.force_n, frame.torque_n_m))
         estimates = [s.estimate(*w) for s, w in zip(sensors, wrenches)]
         truth.append(t)
         for store, e in zip(points, estimates):
@@ -142,8 +143,9 @@ def test_ft_site_and_tip_geom_frames_agree_with_the_ics_convention():
     plant = FingerMujocoPlant("smooth_plate")
     tip = TipEllipsoid()
     for keyframe in ("hover", "touch"):
-        plant.reset(keyframe=keyframe)
-        pos, rot = ft_site_in_tip_frame(plant.model, plant.data)
+        plant.set_start(FingerStart(keyframe))
+        plant.reset()
+        pos, rot = ft_site_in_tip_frame(plant.truth.model, plant.truth.data)
         np.testing.assert_allclose(pos, -np.array(tip.centre_mm), atol=1e-9)
         np.testing.assert_allclose(rot, np.eye(3), atol=1e-12)
     np.testing.assert_allclose(plant.model.geom("finger_tip_geom").size * 1e3, tip.semi_axes_mm)

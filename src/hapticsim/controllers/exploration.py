@@ -58,6 +58,7 @@ __all__ = [
     "VelocityStepController",
     "StepSource",
     "ExplorationParams",
+    "ContactReading",
     "ExplorationCommand",
     "ExplorationController",
     "ExplorationMetrics",
@@ -399,6 +400,9 @@ class ExplorationParams:
         min_tangential_force_n: floor under |F'_T| (0 in the paper; see module docstring).
         normal_angle_method: one of NORMAL_ANGLE_METHODS (Table 2: "radial").
         contact_threshold_n: theta_n of Sec. 3.1.
+        k_limit: K is clipped to +-k_limit before Table 2 (None: not clipped); a finger
+            whose action space bounds K (FingerExplore-v0: 1) sets it.
+        step_range_mm: S_v is clipped to (low, high) [mm] before Table 2 (None: not).
     """
 
     target_force_n: float = 0.6
@@ -408,6 +412,8 @@ class ExplorationParams:
     min_tangential_force_n: float = 0.0
     normal_angle_method: str = "radial"
     contact_threshold_n: float = 0.05
+    k_limit: float | None = None
+    step_range_mm: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("target_force_n", "dt_s", "kp_tangential", "min_tangential_force_n",
@@ -424,11 +430,50 @@ class ExplorationParams:
                 f"unknown normal_angle_method {self.normal_angle_method!r}; "
                 f"valid: {NORMAL_ANGLE_METHODS}"
             )
+        if self.k_limit is not None and not _finite("k_limit", self.k_limit) > 0.0:
+            raise ValueError(f"k_limit must be > 0 or None, got {self.k_limit!r}")
+        if self.step_range_mm is not None:
+            lo, hi = (_finite("step_range_mm", v) for v in self.step_range_mm)
+            if not 0.0 <= lo < hi:
+                raise ValueError(f"step_range_mm must be (low, high) with 0 <= low < high, got {self.step_range_mm!r}")
+            object.__setattr__(self, "step_range_mm", (lo, hi))
+
+
+@dataclass(frozen=True)
+class ContactReading:
+    """What `ExplorationController` sees each period: the ICS outputs and P_now.
+
+    Attributes:
+        normal_force_n: |F_N| from the ICS (Sec. 3.2) [N]; 0 out of contact.
+        tangential_force_n: |F_T| [N].
+        normal_angle_rad: theta_N in {O} (Table 2, `normal_angle_rad`).
+        position_mm: (2,) P_now, the contact point in {O} [mm].
+        time_s: time of the reading [s] (Algorithm 1's t).
+        law_force_n: the F_N the force law reads, where a caller hands it another
+            rounding of the same number (FingerExplore-v0's float32 observation); None
+            = `normal_force_n`. Table 2 always uses `normal_force_n`.
+    """
+
+    normal_force_n: float
+    tangential_force_n: float
+    normal_angle_rad: float
+    position_mm: np.ndarray
+    time_s: float
+    law_force_n: float | None = None
 
 
 @dataclass(frozen=True)
 class ExplorationCommand:
-    """One period's output: where to go next and why."""
+    """One period's output: where to go next and why.
+
+    Attributes:
+        next_position_mm: (2,) P_next in {O} [mm] (Table 2).
+        k: K used in Table 2 (after `ExplorationParams.k_limit`).
+        step_mm: S_v used [mm] (after `ExplorationParams.step_range_mm`).
+        alpha_rad: the guiding force's angle alpha in {O}.
+        error_n: eps_t = F_N - F_d [N].
+        correcting_force_n: |F'_N| = |K (F_N - F_d)| [N].
+    """
 
     next_position_mm: np.ndarray
     k: float
@@ -441,10 +486,12 @@ class ExplorationCommand:
 class ExplorationController:
     """Sec. 3.1-3.5 of the exploration paper for one finger, one call per control period.
 
-    ``step(normal_force_n, tangential_force_n, normal_angle, position_mm, time_s)`` takes
-    the ICS outputs (|F_N|, |F_T|), theta_N and P_now in {O}, and returns the
-    `ExplorationCommand`; call only while `contact_detected`, and `reset()` when contact
-    is lost. Controllers see data, never the simulator.
+    ``controller(reading)`` takes a `ContactReading` (the ICS outputs |F_N|, |F_T|,
+    theta_N and P_now in {O}), runs the force law (K) and the step source (S_v), and
+    returns the `ExplorationCommand` of Table 2. ``steer(k, step_mm, reading)`` is Table 2
+    alone, for K and S_v chosen elsewhere (an RL agent acting on FingerExplore-v0).
+    `reset()` at the start of each exploration. Controllers see data, never the
+    simulator.
     """
 
     def __init__(
@@ -461,25 +508,27 @@ class ExplorationController:
         self.force_law.reset()
         self.step_source.reset()
 
-    def step(
-        self,
-        normal_force_n: float,
-        tangential_force_n: float,
-        normal_angle: float,
-        position_mm: np.ndarray,
-        time_s: float,
-    ) -> ExplorationCommand:
+    def __call__(self, reading: ContactReading) -> ExplorationCommand:
+        law_force = reading.normal_force_n if reading.law_force_n is None else reading.law_force_n
+        k = self.force_law(law_force, self.params.target_force_n)
+        step_mm = self.step_source.update(reading.position_mm, reading.time_s)
+        return self.steer(k, step_mm, reading)
+
+    def steer(self, k: float, step_mm: float, reading: ContactReading) -> ExplorationCommand:
+        """Table 2 for a given K and S_v (each clipped to the params' limits, if set)."""
         p = self.params
-        step_mm = self.step_source.update(position_mm, time_s)
-        k = self.force_law(normal_force_n, p.target_force_n)
+        if p.k_limit is not None:
+            k = min(max(float(k), -p.k_limit), p.k_limit)
+        if p.step_range_mm is not None:
+            step_mm = min(max(float(step_mm), p.step_range_mm[0]), p.step_range_mm[1])
         nxt = next_position(
-            position_mm, normal_angle, k, normal_force_n, p.target_force_n,
-            tangential_force_n, step_mm, p.kp_tangential, p.tangent_sign,
+            reading.position_mm, reading.normal_angle_rad, k, reading.normal_force_n, p.target_force_n,
+            reading.tangential_force_n, step_mm, p.kp_tangential, p.tangent_sign,
             p.min_tangential_force_n,
         )  # fmt: skip
         return ExplorationCommand(
-            nxt.position_mm, k, step_mm, nxt.alpha_rad, normal_force_n - p.target_force_n,
-            nxt.correcting_force_n,
+            nxt.position_mm, float(k), float(step_mm), nxt.alpha_rad,
+            reading.normal_force_n - p.target_force_n, nxt.correcting_force_n,
         )  # fmt: skip
 
 

@@ -58,11 +58,14 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
+from hapticsim.mujoco_io import OffscreenCamera, sensor_slice
+from hapticsim.plant import PlantStatus
+from hapticsim.systems.finger.frames import KEYFRAMES, FingerCommand, FingerFrame, FingerStart
+from hapticsim.systems.finger.truth import TipContact, TipContactProbe
 
-__all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "JointServoParams", "FingerFrame", "FingerTruth",
-           "FingerMujocoPlant"]
+__all__ = ["FINGER_OBJECTS", "STAGE_MODES", "FtSensorParams", "JointServoParams", "FingerFrame", "FingerCommand",
+           "FingerStart", "FingerTruth", "FingerSimTruth", "FingerMujocoPlant"]
 
 #: Objects of the finger scenes (Fig. 9 of the exploration paper), one scene file each.
 FINGER_OBJECTS: tuple[str, ...] = (
@@ -71,7 +74,6 @@ FINGER_OBJECTS: tuple[str, ...] = (
 )
 #: How the object's stage moves during an exploration (see the module docstring).
 STAGE_MODES: tuple[str, ...] = ("fixed", "random", "handheld")
-KEYFRAMES: tuple[str, ...] = ("hover", "touch")
 
 
 @dataclass(frozen=True)
@@ -122,37 +124,68 @@ class JointServoParams:
 
 
 @dataclass(frozen=True)
-class FingerFrame:
-    """One control period's sensor reading (what the real finger's software would see).
+class FingerTruth:
+    """One instant of what the simulator knows and the real rig would not (tests, logs).
 
     Attributes:
-        time_s: simulation time at the end of the period.
-        force_n: (3,) environment's force on the tip, sensor frame [N] (ICS convention).
-        torque_n_m: (3,) its torque about the F/T origin, sensor frame [N m].
-        joint_pos_rad: (2,) (theta_1, theta_2) of Eq. 2-6 (encoders).
-        joint_vel_rad_s: (2,) joint velocities.
+        in_contact: MuJoCo's `finger_tip_contact` sensor found a tip-object contact.
+        contact_force_world_n: (3,) force the tip applies to the object, world frame [N].
+        stage_pos_m: (3,) stage_x, stage_y, stage_z [m].
     """
 
-    time_s: float
-    force_n: np.ndarray
-    torque_n_m: np.ndarray
-    joint_pos_rad: np.ndarray
-    joint_vel_rad_s: np.ndarray
-
-
-@dataclass(frozen=True)
-class FingerTruth:
-    """What the simulator knows and the real rig would not (tests, metrics, logs)."""
-
     in_contact: bool
-    contact_force_world_n: np.ndarray  # (3,) force the tip applies to the object, world
-    stage_pos_m: np.ndarray  # (3,) stage_x, stage_y, stage_z
+    contact_force_world_n: np.ndarray
+    stage_pos_m: np.ndarray
 
 
+class FingerSimTruth:
+    """The finger's `SimTruth`: MuJoCo's ground truth, kept out of `FingerFrame`.
+
+    Readings (each at the current instant): `contact()` (contact flag, true contact force,
+    stage position), `true_wrench()` (the noise-free, unfiltered F/T wrench),
+    `joint_pos_rad()`, `stage_pos_m()` and `tip_contact()` (the true contact point on the
+    tip, `truth.TipContactProbe`). `model` and `data` are the simulator itself, for
+    sim-only tools (the ICS accuracy benchmark, rendering).
+    """
+
+    def __init__(self, plant: "FingerMujocoPlant") -> None:
+        self._plant = plant
+        self.model = plant.model
+        self.data = plant.data
+        self._probe: TipContactProbe | None = None
+
+    def contact(self) -> FingerTruth:
+        p = self._plant
+        c = self.data.sensordata[p._contact_sel]
+        return FingerTruth(in_contact=bool(c[0] > 0), contact_force_world_n=c[1:4].copy(),
+                           stage_pos_m=self.data.qpos[p._stage_qadr].copy())
+
+    def true_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """The unfiltered, noise-free, weight-compensated wrench (force N, torque N m)."""
+        raw = self._plant._read_raw()
+        return raw[:3].copy(), raw[3:].copy()
+
+    def joint_pos_rad(self) -> np.ndarray:
+        return self.data.qpos[self._plant._joint_qadr].copy()
+
+    def stage_pos_m(self) -> np.ndarray:
+        return self.data.qpos[self._plant._stage_qadr].copy()
+
+    def tip_contact(self) -> TipContact | None:
+        """The tip's true contact reduced to one point in {E} (None when not touching)."""
+        if self._probe is None:
+            self._probe = TipContactProbe(self.model)
+        return self._probe.read(self.data)
 
 
 class FingerMujocoPlant:
     """MuJoCo finger pressing on one object of Fig. 9 carried by the Fig. 10 stage.
+
+    A `hapticsim.plant.Plant[FingerFrame, FingerCommand]`: `reset(seed)` goes to
+    `start` (a `FingerStart`: keyframe and stage offset, changed with `set_start` before
+    a reset), `apply` clamps the joint references to the joint ranges and returns what
+    was sent, `step` advances one control period, `status` reports MuJoCo's warnings,
+    and `truth` is a `FingerSimTruth`.
 
     Args:
         object_name: one of FINGER_OBJECTS.
@@ -161,11 +194,12 @@ class FingerMujocoPlant:
         stage_mode: one of STAGE_MODES.
         sensor: the F/T sensor model.
         servo: the joint position loops.
+        start: where `reset` starts (default: keyframe "hover", stage at 0).
     """
 
     def __init__(self, object_name: str = "smooth_plate", control_dt_s: float = 0.01,
                  stage_mode: str = "fixed", sensor: FtSensorParams | None = None,
-                 servo: JointServoParams | None = None) -> None:
+                 servo: JointServoParams | None = None, start: FingerStart | None = None) -> None:
         if object_name not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object_name!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage_mode not in STAGE_MODES:
@@ -215,37 +249,51 @@ class FingerMujocoPlant:
         self._site_sensors = slice(int(index[0]), int(index[-1]) + 1) if contiguous else index
         cutoff = self.sensor_params.cutoff_hz
         self._alpha = 1.0 if cutoff is None else 1.0 - math.exp(-2.0 * math.pi * cutoff * m.opt.timestep)
+        self.start = start or FingerStart()
+        self.truth = FingerSimTruth(self)
+        self._camera: OffscreenCamera | None = None
         self.reset(seed=0)
 
     # -- plant interface --------------------------------------------------------------
-    def reset(self, seed: int | None = None, keyframe: str = "hover",
-              stage_x_offset_m: float = 0.0) -> FingerFrame:
-        """Keyframe `hover` (or `touch`), stage at (stage_x_offset_m, 0, 0), new stage plan."""
-        if keyframe not in KEYFRAMES:
-            raise ConfigError(f"unknown keyframe {keyframe!r}; valid: {', '.join(KEYFRAMES)}")
+    def set_start(self, start: FingerStart) -> None:
+        """Where the next `reset` starts (keyframe and stage x offset)."""
+        if not isinstance(start, FingerStart):
+            raise TypeError(f"start must be a FingerStart, got {type(start).__name__}")
+        self.start = start
+
+    def reset(self, seed: int | None = None) -> FingerFrame:
+        """Keyframe `start.keyframe`, stage at (start.stage_x_offset_m, 0, 0), new stage plan."""
         m, d = self.model, self.data
-        mujoco.mj_resetDataKeyframe(m, d, self._keys[keyframe])
-        d.qpos[self._stage_qadr[0]] = stage_x_offset_m
-        d.ctrl[2] = stage_x_offset_m
+        offset = self.start.stage_x_offset_m
+        mujoco.mj_resetDataKeyframe(m, d, self._keys[self.start.keyframe])
+        d.qpos[self._stage_qadr[0]] = offset
+        d.ctrl[2] = offset
         mujoco.mj_forward(m, d)
         self._target = d.ctrl[:2].copy()
         self._reference = d.ctrl[:2].copy()
         self._integral = np.zeros(2)
         self._rng = np.random.default_rng(seed)
-        self._stage_home = np.array([stage_x_offset_m, 0.0, 0.0])
+        self._stage_home = np.array([offset, 0.0, 0.0])
         self._plan_stage()
         self._t0 = float(d.time)
+        self._faults: tuple[str, ...] = ()
         self._filtered_site[:] = self.data.sensordata[self._site_sensors]
         self._filtered[:] = self._read_raw()
         return self._frame()
 
-    def apply(self, joint_cmd_rad: np.ndarray) -> None:
-        """Commanded joint angles (theta_1, theta_2) [rad], clipped to the joint ranges.
+    @property
+    def command(self) -> FingerCommand:
+        """The joint references held now (after `reset`: the keyframe's)."""
+        return FingerCommand(self._target)
 
-        The servos go there through `JointServoParams` during the next `step`.
-        """
-        cmd = np.asarray(joint_cmd_rad, dtype=np.float64)
-        self._target = np.clip(cmd, self.joint_low, self.joint_high)
+    def apply(self, command: FingerCommand) -> FingerCommand:
+        """Hold joint references (theta_1, theta_2) [rad], clipped to the joint ranges;
+        returns the clipped command. The servos go there through `JointServoParams`
+        during the next `step`."""
+        if not isinstance(command, FingerCommand):
+            raise TypeError(f"command must be a FingerCommand, got {type(command).__name__}")
+        self._target = np.clip(command.joint_ref_rad, self.joint_low, self.joint_high)
+        return FingerCommand(self._target)
 
     def step(self) -> FingerFrame:
         """One control period: stage update, `substeps` physics steps (servo loop, DAQ filter), sample."""
@@ -271,30 +319,27 @@ class FingerMujocoPlant:
         self._integral[:] = (i0, i1)
         self._filtered[:] = self._compensate(filtered)
         if not all(map(math.isfinite, d.qpos.tolist())):
+            self._faults = ("physics_diverged",)
             raise FloatingPointError("physics diverged (NaN in qpos)")
         return self._frame()
 
+    def status(self) -> PlantStatus:
+        """Faults and MuJoCo's warning counters since the last reset."""
+        return PlantStatus(faults=self._faults, warnings=int(sum(w.number for w in self.data.warning)))
+
+    def render(self, height: int, width: int) -> np.ndarray:
+        """An (height, width, 3) uint8 image of the finger and the object (sim only)."""
+        if self._camera is None or self._camera.size != (height, width):
+            self.close()
+            self._camera = OffscreenCamera(self.model, height, width, distance=0.25, azimuth=90.0,
+                                           elevation=-15.0)
+        return self._camera.render(self.data, np.array([0.05, 0.0, 0.07]))
+
     def close(self) -> None:
-        pass
-
-    # -- ground truth ---------------------------------------------------------------------
-    @property
-    def time_s(self) -> float:
-        return float(self.data.time)
-
-    def truth(self) -> FingerTruth:
-        c = self.data.sensordata[self._contact_sel]
-        return FingerTruth(in_contact=bool(c[0] > 0), contact_force_world_n=c[1:4].copy(),
-                           stage_pos_m=self.data.qpos[self._stage_qadr].copy())
-
-    def true_wrench(self) -> tuple[np.ndarray, np.ndarray]:
-        """The unfiltered, noise-free, weight-compensated wrench (force N, torque N m)."""
-        raw = self._read_raw()
-        return raw[:3], raw[3:]
-
-    def warnings(self) -> int:
-        """Total MuJoCo warnings raised since reset."""
-        return int(sum(w.number for w in self.data.warning))
+        """Release the renderer, if one was made."""
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
 
     # -- internals ------------------------------------------------------------------------
     def _read_raw(self) -> np.ndarray:
@@ -329,8 +374,8 @@ class FingerMujocoPlant:
         force, torque = force.mean(axis=0), torque.mean(axis=0)
         sd = self.data.sensordata
         return FingerFrame(time_s=float(self.data.time), force_n=force, torque_n_m=torque,
-                           joint_pos_rad=sd[self._jpos_index].copy(),
-                           joint_vel_rad_s=sd[self._jvel_index].copy())
+                           joint_pos_rad=sd[self._jpos_index], joint_vel_rad_s=sd[self._jvel_index],
+                           faults=self._faults)
 
     def _plan_stage(self) -> None:
         rng = self._rng

@@ -1,10 +1,11 @@
-"""The exploration paper's experiment protocols on `FingerExplore-v0`: Algorithms 2 and 3.
+"""The exploration paper's experiment protocols on the finger task: Algorithms 2 and 3.
 
-`explore` is one exploration of Algorithm 2: reset (random initial contact position,
-contact confirmed by the force threshold), then each 100 Hz period the force law (the
-Mamdani FIS of Sec. 3.4 or the PID baseline) gives K from the sensed normal force and the
-step source (fixed S_v, or the velocity PID of Algorithm 1) gives S_v; the env applies
-Table 2 and the inverse kinematics. The exploration ends when the finger has crossed the
+`explore` is one exploration of Algorithm 2 on `task.ExplorationTask` (the loop that
+FingerExplore-v0 runs too): reset (random initial contact position, contact confirmed by
+the force threshold), then each 100 Hz period `ExplorationController` (the force law,
+the Mamdani FIS of Sec. 3.4 or the PID baseline, gives K from the sensed normal force;
+the step source, fixed S_v or the velocity PID of Algorithm 1, gives S_v; Table 2 the
+next position) and the task's inverse kinematics and plant step. The exploration ends when the finger has crossed the
 object (leaves the workspace or loses contact: "until the finger finished contacting the
 object", Sec. 4.1) or after `max_steps`. The normal force and velocity of every period
 are stored and Algorithm 2's statistics computed (`exploration_metrics`, rising period
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hapticsim.controllers.exploration import (
+    ExplorationController,
     FuzzyForceLaw,
     OpenLoopStep,
     PidForceLaw,
@@ -35,6 +37,8 @@ from hapticsim.controllers.exploration import (
 from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
 from hapticsim.controllers.pid import PidGains
 from hapticsim.errors import ConfigError
+from hapticsim.systems.finger.plant import FingerMujocoPlant
+from hapticsim.systems.finger.task import ExplorationTask, ExplorationTaskParams
 
 __all__ = [
     "AREA_X_MM",
@@ -116,28 +120,17 @@ class ExplorationRun:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _action(k: float, step_mm: float) -> np.ndarray:
-    from hapticsim.systems.finger.env import K_MAX, STEP_RANGE_MM
+def sim_task(setup: ExplorationSetup) -> ExplorationTask:
+    """The task of `setup` on a fresh MuJoCo finger (the env's defaults: 100 Hz, default servos)."""
+    plant = FingerMujocoPlant(setup.object, control_dt_s=0.01, stage_mode=setup.stage)
+    return ExplorationTask(plant, ExplorationTaskParams(target_force_n=setup.target_force_n,
+                                                        normal_angle=setup.normal_angle))
 
-    lo, hi = STEP_RANGE_MM
-    s = float(np.clip(step_mm, lo, hi))
-    return np.array([np.clip(k / K_MAX, -1.0, 1.0), 2.0 * (s - lo) / (hi - lo) - 1.0])
 
-
-def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | None = None,
-            pid_gains: PidGains | None = None, want_signals: bool = False, env=None) -> ExplorationRun:
-    """One exploration of Algorithm 2 (see the module docstring); `env` may be reused."""
-    import gymnasium as gym
-
-    import hapticsim.registry  # noqa: F401  (registers the envs)
-
-    own_env = env is None
-    if own_env:
-        env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
-                       stage=setup.stage, max_steps=setup.max_steps, normal_angle=setup.normal_angle).unwrapped
-    elif (env.object, env.target_force_n) != (setup.object, setup.target_force_n):
-        raise ValueError("the env passed to explore() was made for another object or target")
-    dt = env.dt_s
+def make_controller(setup: ExplorationSetup, task: ExplorationTask, fuzzy_params: MamdaniParams | None = None,
+                    pid_gains: PidGains | None = None) -> ExplorationController:
+    """The exploration controller of `setup`: its force law and its S_v source (Sec. 3.4-3.5)."""
+    dt = task.dt_s
     if fuzzy_params is None:
         fuzzy_params = MamdaniParams(alpha_k=setup.alpha_k)
     law = FuzzyForceLaw(fuzzy_params, dt_s=dt) if setup.force_law == "fuzzy" else PidForceLaw(pid_gains, dt_s=dt)
@@ -146,37 +139,66 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     else:
         steps_src = VelocityStepController(setup.target_velocity_mm_per_s, dt_s=dt, min_step_mm=0.05,
                                            max_step_mm=1.5)
-    obs, info = env.reset(seed=seed, options={"area_x_mm": setup.area_x_mm})
+    return ExplorationController(task.controller_params, law, steps_src)
+
+
+def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | None = None,
+            pid_gains: PidGains | None = None, want_signals: bool = False,
+            task: ExplorationTask | None = None) -> ExplorationRun:
+    """One exploration of Algorithm 2 (see the module docstring); `task` may be reused.
+
+    The stored force and velocity vectors are the env's float32 observation values
+    (`ContactState.observation`), as the paper's software stored its DAQ readings.
+    Signals from the plant's sim truth (true_force_n, pose/object) are left out when the
+    plant has none.
+    """
+    own_task = task is None
+    if own_task:
+        task = sim_task(setup)
+    elif (task.plant.object_name, task.params.target_force_n) != (setup.object, setup.target_force_n):
+        raise ValueError("the task passed to explore() was made for another object or target")
+    dt = task.dt_s
+    controller = make_controller(setup, task, fuzzy_params, pid_gains)
+    truth = task.plant.truth
+    state, _ = task.reset(seed, setup.area_x_mm)
+    controller.reset()
     n = setup.max_steps
     force, velocity, time_s = np.zeros(n), np.zeros(n), np.zeros(n)
-    sig = {"k": np.zeros(n), "step_mm": np.zeros(n), "true_force_n": np.zeros(n),
-           "contact_position_mm": np.zeros((n, 2)), "contact_tip_mm": np.zeros((n, 2)), "joint_rad": np.zeros((n, 2)),
-           "pose/object": np.zeros((n, 7))} if want_signals else None
+    sig = None
+    if want_signals:
+        sig = {"k": np.zeros(n), "step_mm": np.zeros(n), "contact_position_mm": np.zeros((n, 2)),
+               "contact_tip_mm": np.zeros((n, 2)), "joint_rad": np.zeros((n, 2)), "joint_cmd_rad": np.zeros((n, 2))}
+        if truth is not None:
+            sig.update({"true_force_n": np.zeros(n), "pose/object": np.zeros((n, 7))})
     end, steps = "steps", 0
-    x0 = float(info["contact_position_mm"][0])
-    t0 = float(info["time_s"])
+    x0 = float(state.position_mm[0])
+    t0 = float(state.frame.time_s)
+    obs = state.observation()
     for i in range(n):
-        f = float(obs[0])
-        k = law(f, setup.target_force_n)  # out of contact F_N = 0: the law closes in
-        step_mm = steps_src.update(info["contact_position_mm"], info["time_s"])
-        obs, _, terminated, truncated, info = env.step(_action(k, step_mm))
-        force[i], velocity[i], time_s[i] = obs[0], obs[7], info["time_s"] - t0
+        command = controller(state.reading(obs))  # out of contact F_N = 0: the law closes in
+        tick = task.tick(command)
+        state = tick.state
+        obs = state.observation()
+        force[i], velocity[i], time_s[i] = obs[0], obs[7], state.frame.time_s - t0
         steps = i + 1
         if sig is not None:
-            sig["k"][i], sig["step_mm"][i], sig["true_force_n"][i] = k, step_mm, info["true_contact_force_n"]
-            sig["contact_position_mm"][i] = info["contact_position_mm"]
-            sig["contact_tip_mm"][i] = info["contact_tip_mm"]
+            sig["k"][i], sig["step_mm"][i] = command.k, command.step_mm
+            sig["contact_position_mm"][i] = state.position_mm
+            sig["contact_tip_mm"][i] = state.contact_tip_mm
             sig["joint_rad"][i] = obs[5:7]
-            sig["pose/object"][i, :3] = info["stage_pos_m"]
-            sig["pose/object"][i, 3] = 1.0
-        if terminated:
-            end = "lost" if info["contact_lost"] else "left"
+            sig["joint_cmd_rad"][i] = tick.applied.joint_ref_rad
+            if truth is not None:
+                contact = truth.contact()
+                sig["true_force_n"][i] = float(np.linalg.norm(contact.contact_force_world_n))
+                sig["pose/object"][i, :3] = contact.stage_pos_m
+                sig["pose/object"][i, 3] = 1.0
+        if tick.terminated:
+            end = "lost" if tick.contact_lost else "left"
             break
-        if truncated:
-            break
-    x1 = float(info["contact_position_mm"][0])
-    if own_env:
-        env.close()
+    x1 = float(state.position_mm[0])
+    warnings = task.plant.status().warnings
+    if own_task:
+        task.plant.close()
     sl = slice(0, steps)
     m = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=setup.smooth_window)
     raw = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=1)
@@ -190,7 +212,7 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
                "net_velocity_mm_s": abs(x1 - x0) / duration if duration > 0 else 0.0,
                "settled": float(m.settled), "rising_s": m.first_stable_index * dt, "steps": float(steps),
                "left": float(end == "left"), "lost": float(end == "lost"),
-               "warnings": float(env.plant.warnings())}
+               "warnings": float(warnings)}
     signals = {}
     if sig is not None:
         signals = {"normal_force_n": force[sl], "target_force_n": np.full(steps, setup.target_force_n),
@@ -207,28 +229,23 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
     (`MIN_STABLE_S`). Exploration j uses area AREA_X_MM[j // 3] and S_v
     drawn from SESSION_STEPS_MM by an rng seeded with `seed`.
     """
-    import gymnasium as gym
-
-    import hapticsim.registry  # noqa: F401
-
     if setup.force_law != "fuzzy":
         raise ConfigError("Algorithm 3 adapts the fuzzy controller; use force_law='fuzzy'")
     rng = np.random.default_rng(seed)
     params = fuzzy_params or MamdaniParams(alpha_k=setup.alpha_k)
-    env = gym.make("hapticsim/FingerExplore-v0", object=setup.object, target_force=setup.target_force_n,
-                   stage=setup.stage, max_steps=setup.max_steps, normal_angle=setup.normal_angle).unwrapped
+    task = sim_task(setup)
     runs, used = [], []
     try:
         for j in range(explorations):
             per_area = max(1, explorations // len(AREA_X_MM))
             area = AREA_X_MM[min(j // per_area, len(AREA_X_MM) - 1)]
             this = replace(setup, step_mm=float(rng.choice(SESSION_STEPS_MM)), area_x_mm=area)
-            run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, env=env)
+            run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, task=task)
             runs.append(run)
             used.append(params)
             if adapt and run.metrics["valid"]:
                 m = run.metrics
                 params = adapt_params(params, setup.target_force_n, m["mean_force_n"], m["mse_n2"], m["sd_force_n"])
     finally:
-        env.close()
+        task.plant.close()
     return runs, used
