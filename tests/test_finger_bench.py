@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -168,3 +169,42 @@ def test_fidelity_summary_lists_ours_first_by_force_and_speed():
     assert [(c.strip(), f.strip()) for c, f in rows[::len(FIDELITY_SPEEDS_MM_S)]] == [
         ("ours", "0.2"), ("ours", "0.7"), ("default", "0.2")]
     assert "3.0e-02" in text and len(rows) == 3 * len(FIDELITY_SPEEDS_MM_S)
+
+
+# ----- typed controller specs ----------------------------------------------------------------------
+def test_controller_specs_print_back_to_the_bench_texts_and_dispatch_by_type():
+    from hapticsim.controllers.pid import PidGains
+    from hapticsim.systems.finger.specs import (ForceLawSpec, FuzzySession, NoController, VelocityMode,
+                                                parse_controller)
+
+    expected = {"none": NoController(), "fuzzy-adaptive": FuzzySession(True), "fuzzy-fixed": FuzzySession(False),
+                "fuzzy": ForceLawSpec("fuzzy"), "pid": ForceLawSpec("pid"),
+                "pid:4/4/0.02": ForceLawSpec("pid", PidGains(4.0, 4.0, 0.02)),
+                "open-loop": VelocityMode(False), "velocity-pid": VelocityMode(True)}
+    for text, spec in expected.items():
+        assert parse_controller(text) == spec
+        assert str(spec) == text
+    assert str(parse_controller("pid:4.0/4/2e-2")) == "pid:4/4/0.02"  # canonical :g form
+
+
+@pytest.mark.parametrize("text, message", [
+    ("fuzzy-adaptve", "valid: none, fuzzy-adaptive, fuzzy-fixed"),
+    ("pid:1/2", "bad PID gain set '1/2'"),
+    ("pid:1/-2/0", "bad PID gain set"),
+    ("pid:a/b/c", "bad PID gain set"),
+])
+def test_bad_controller_texts_name_the_valid_forms(text, message):
+    from hapticsim.systems.finger.specs import parse_controller
+
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        parse_controller(text)
+
+
+def test_trial_whose_controller_does_not_fit_its_part_is_refused():
+    from hapticsim.bench.runner import make_trials
+    from hapticsim.systems.finger.bench import run_finger_trial
+
+    trial = make_trials("finger", ["open-loop"], [{"part": "fig5", "object": "bulb", "stage": "fixed",
+                                                   "max_steps": 50}], [0])[0]
+    with pytest.raises(ConfigError, match="runs part 'table6', not 'fig5'"):
+        run_finger_trial(trial, want_signals=False)

@@ -31,13 +31,21 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
-from hapticsim.bench.runner import Trial, TrialResult, make_trials
+from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
+from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
 from hapticsim.errors import ConfigError
+from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
+from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
+from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
+from hapticsim.systems.finger.task import MAX_TARGET_FORCE_N
+from hapticsim.systems.finger.specs import (ForceLawSpec, FuzzySession, NoController, VelocityMode,
+                                            parse_controller, parse_force_law)
 
 PARTS = ("fidelity", "table4", "adaptive", "fig5", "table6")
 TABLE4_TARGETS_N = (0.2, 0.4, 0.5, 0.6, 0.7)
@@ -89,6 +97,9 @@ PAPER_TABLE6_SUMMARY = "paper: delta-v average 0.48 mm/s, velocity SD average 2.
 FIDELITY_FORCES_N = (0.2, 0.5, 0.7)
 FIDELITY_SPEEDS_MM_S = (2.0, 10.0, 20.0)
 ADAPTIVE_TARGET_N = 0.6
+#: Controller texts of the bench's trials (see `specs`).
+ADAPTIVE, FIXED = str(FuzzySession(adaptive=True)), str(FuzzySession(adaptive=False))
+OPEN_LOOP, VELOCITY_PID = str(VelocityMode(closed_loop=False)), str(VelocityMode(closed_loop=True))
 #: Rerun signals: the contact point in {O} (the trajectory) and on the tip in {E}.
 SIGNAL_LABELS = {"contact_position_mm": ("x_O", "y_O"), "contact_tip_mm": ("y_E", "z_E"),
                  "joint_rad": ("theta_1", "theta_2")}
@@ -130,8 +141,6 @@ def _session_result(runs, used, want_signals: bool) -> TrialResult:
 
 
 def _fidelity_trial(case: dict) -> TrialResult:
-    from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
-
     model, data = load("smooth_plate", default_contacts=case["contacts"] == "default")
     depth = calibrate_depth(model, data, case["target"])
     metrics = {"depth_mrad": depth * 1e3}
@@ -143,44 +152,43 @@ def _fidelity_trial(case: dict) -> TrialResult:
 
 
 def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
-    """Run one trial of a part of the bench (see the module docstring)."""
-    from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
-    from hapticsim.controllers.pid import PidGains
+    """Run one trial of a part of the bench (see the module docstring).
 
+    The controller text is parsed once into its spec (`specs.parse_controller`) and the
+    trial dispatches on the spec's type; the case's part must match it.
+    """
     case = trial.case_dict
+    spec = parse_controller(trial.controller)
     part = case["part"]
+    expected = {NoController: "fidelity", FuzzySession: "session", ForceLawSpec: "fig5", VelocityMode: "table6"}
+    if expected[type(spec)] != part:
+        raise ConfigError(f"controller {trial.controller!r} runs part {expected[type(spec)]!r}, not {part!r}")
     variant = {k: case[k] for k in ("alpha_k", "normal_angle") if k in case}
-    if part == "fidelity":
+    if isinstance(spec, NoController):
         return _fidelity_trial(case)
-    if part == "session":
+    if isinstance(spec, FuzzySession):
         setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
                                  max_steps=case["max_steps"], **variant)
-        runs, used = adaptive_session(setup, trial.seed, adapt=trial.controller == "fuzzy-adaptive",
+        runs, used = adaptive_session(setup, trial.seed, adapt=spec.adaptive,
                                       explorations=case["explorations"], want_signals=want_signals)
         return _session_result(runs, used, want_signals)
-    if part == "fig5":
-        law, _, gains = trial.controller.partition(":")
-        pid = PidGains(*(float(g) for g in gains.split("/"))) if gains else None
+    pid = None
+    if isinstance(spec, ForceLawSpec):
+        pid = spec.gains
         setup = ExplorationSetup(object=case["object"], target_force_n=FIG5_TARGET_N, stage=case["stage"],
-                                 force_law=law, step_mm=0.45, max_steps=case["max_steps"], **variant)
-    elif part == "table6":
-        pid = None
-        if trial.controller == "open-loop":
-            setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
-                                     step_mm=case["value"], max_steps=case["max_steps"], **variant)
-        else:
-            setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
-                                     target_velocity_mm_per_s=case["value"], max_steps=case["max_steps"],
-                                     **variant)
+                                 force_law=spec.law, step_mm=0.45, max_steps=case["max_steps"], **variant)
+    elif spec.closed_loop:
+        setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
+                                 target_velocity_mm_per_s=case["value"], max_steps=case["max_steps"], **variant)
     else:
-        raise ValueError(f"unknown part {part!r}")
-    run = explore(setup, trial.seed, pid_gains=pid, want_signals=want_signals or part == "table6")
+        setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
+                                 step_mm=case["value"], max_steps=case["max_steps"], **variant)
+    table6 = isinstance(spec, VelocityMode)
+    run = explore(setup, trial.seed, pid_gains=pid, want_signals=want_signals or table6)
     metrics = dict(run.metrics)
-    if part == "table6":
+    if table6:
         metrics["path_velocity_mm_s"] = path_velocity_mm_s(run.signals["contact_position_mm"],
                                                            run.metrics["duration_s"])
-        if not want_signals:
-            return TrialResult(metrics)
     if want_signals:
         return TrialResult(metrics, run.signals, run.time_s, SIGNAL_LABELS)
     return TrialResult(metrics)
@@ -191,8 +199,6 @@ class FingerBench:
     help: str = "2-DoF finger surface exploration (Tables 4, 6 and Fig. 5 of the exploration paper)"
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
-        from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
-
         parser.add_argument("--parts", type=csv_list(str), default=list(PARTS),
                             help=f"which experiments (default: all: {','.join(PARTS)})")
         parser.add_argument("--objects", type=csv_list(str), default=list(FINGER_OBJECTS),
@@ -227,9 +233,6 @@ class FingerBench:
         parser.set_defaults(seeds=1)
 
     def _validate(self, args: argparse.Namespace) -> None:
-        from hapticsim.systems.finger.env import MAX_TARGET_FORCE_N
-        from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
-
         for part in args.parts:
             if part not in PARTS:
                 raise ConfigError(f"unknown part {part!r}; valid: {', '.join(PARTS)}")
@@ -251,15 +254,7 @@ class FingerBench:
         if not 1 <= args.explorations <= 30:
             raise ConfigError(f"--explorations must be within 1..30, got {args.explorations}")
         for g in args.pid_grid:
-            parts = g.split("/")
-            try:
-                values = [float(x) for x in parts]
-            except ValueError:
-                values = []
-            if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
-                raise ConfigError(f"bad PID gain set {g!r}; expected kp/ki/kd, three numbers >= 0")
-        from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
-
+            parse_force_law(f"pid:{g}")
         if args.normal_angle not in NORMAL_ANGLE_METHODS:
             raise ConfigError(f"unknown normal angle {args.normal_angle!r}; valid: {', '.join(NORMAL_ANGLE_METHODS)}")
         if not (math.isfinite(args.alpha_k) and 0.0 < args.alpha_k <= 10.0):
@@ -282,19 +277,19 @@ class FingerBench:
         if "fidelity" in args.parts:
             cases = [{"part": "fidelity", "contacts": c, "target": f}
                      for c in ("ours", "default") for f in FIDELITY_FORCES_N]
-            trials += make_trials("finger", ["none"], cases, [0])
+            trials += make_trials("finger", [str(NoController())], cases, [0])
         session = {"part": "session", "stage": stage, "explorations": args.explorations, "max_steps": args.max_steps,
                    **variant}
         if "table4" in args.parts:
             cases = [{**session, "object": o, "target": f} for o in args.objects for f in args.targets]
-            trials += make_trials("finger", ["fuzzy-adaptive"], cases, seeds)
+            trials += make_trials("finger", [ADAPTIVE], cases, seeds)
         if "adaptive" in args.parts:
             cases = [{**session, "object": o, "target": ADAPTIVE_TARGET_N} for o in args.objects]
-            trials += make_trials("finger", ["fuzzy-fixed"], cases, seeds)
+            trials += make_trials("finger", [FIXED], cases, seeds)
             known = {t.key for t in trials}
-            trials += [t for t in make_trials("finger", ["fuzzy-adaptive"], cases, seeds) if t.key not in known]
+            trials += [t for t in make_trials("finger", [ADAPTIVE], cases, seeds) if t.key not in known]
         if "fig5" in args.parts:
-            laws = ["fuzzy"] + [f"pid:{g}" for g in args.pid_grid]
+            laws = [str(ForceLawSpec("fuzzy"))] + [str(parse_force_law(f"pid:{g}")) for g in args.pid_grid]
             cases = [{"part": "fig5", "object": o, "stage": stage, "max_steps": args.max_steps, **variant}
                      for o in (FIG5_TRAIN_OBJECT, FIG5_TEST_OBJECT)]
             trials += make_trials("finger", laws, cases, range(args.fig5_seeds))
@@ -302,9 +297,9 @@ class FingerBench:
             base = [{"part": "table6", "object": o, "target": f, "stage": stage, "max_steps": args.max_steps,
                      **variant}
                     for o in args.table6_objects for f in args.table6_targets]
-            trials += make_trials("finger", ["open-loop"], [{**c, "value": s} for c in base for s in args.table6_steps],
+            trials += make_trials("finger", [OPEN_LOOP], [{**c, "value": s} for c in base for s in args.table6_steps],
                                   seeds)
-            trials += make_trials("finger", ["velocity-pid"],
+            trials += make_trials("finger", [VELOCITY_PID],
                                   [{**c, "value": v} for c in base for v in args.table6_velocities], seeds)
         return trials, run_finger_trial
 
@@ -348,7 +343,7 @@ def summarize_fidelity(records) -> str:
 
 
 def summarize_table4(records) -> str:
-    recs = [r for r in _part(records, "session") if r["controller"] == "fuzzy-adaptive"]
+    recs = [r for r in _part(records, "session") if r["controller"] == ADAPTIVE]
     if not recs:
         return ""
     targets = sorted({r["case"]["target"] for r in recs})
@@ -387,11 +382,11 @@ def summarize_table4(records) -> str:
 
 def summarize_adaptive(records) -> str:
     recs = [r for r in _part(records, "session") if r["case"]["target"] == ADAPTIVE_TARGET_N]
-    fixed = [r for r in recs if r["controller"] == "fuzzy-fixed"]
+    fixed = [r for r in recs if r["controller"] == FIXED]
     if not fixed:
         return ""
     pairs = {(r["case"]["object"], r["seed"]) for r in fixed}
-    adaptive = [r for r in recs if r["controller"] == "fuzzy-adaptive" and (r["case"]["object"], r["seed"]) in pairs]
+    adaptive = [r for r in recs if r["controller"] == ADAPTIVE and (r["case"]["object"], r["seed"]) in pairs]
     n = int(min(r["metrics"]["explorations"] for r in fixed + adaptive))
     rows = []
     for j in range(1, n + 1):
@@ -410,12 +405,18 @@ def summarize_adaptive(records) -> str:
                               f"index, mean over {len(pairs)} sessions ({', '.join(sorted({p[0] for p in pairs}))})")
 
 
+def _tuned_pid(controller: str) -> bool:
+    """A fig5 PID candidate (a controller text with gains)."""
+    spec = parse_controller(controller)
+    return isinstance(spec, ForceLawSpec) and spec.gains is not None
+
+
 def fig5_selection(records) -> tuple[str | None, dict]:
     """The PID candidate with the lowest mean MSE on the training object, and per-law results."""
     recs = [r for r in _part(records, "fig5") if r["metrics"].get("valid", 1.0)]
     by = group(recs, lambda r: (r["controller"], r["case"]["object"]))
     train = {law: np.mean(metric_values(rs, "mse_n2")) for (law, obj), rs in by.items()
-             if obj == FIG5_TRAIN_OBJECT and law.startswith("pid:")}
+             if obj == FIG5_TRAIN_OBJECT and _tuned_pid(law)}
     best = min(train, key=train.get) if train else None
     return best, by
 
@@ -424,7 +425,7 @@ def summarize_fig5(records) -> str:
     best, by = fig5_selection(records)
     if not by:
         return ""
-    n_candidates = len({law for law, _ in by if law.startswith("pid:")})
+    n_candidates = len({law for law, _ in by if _tuned_pid(law)})
     rows = []
     for law, paper in (("fuzzy", PAPER_FIG5["fuzzy"]), (best, PAPER_FIG5["pid"])):
         if law is None:
@@ -447,8 +448,8 @@ def summarize_table6(records) -> str:
         return ""
     targets = sorted({r["case"]["target"] for r in recs})
     parts = []
-    for controller, paper_of, label in (("open-loop", PAPER_TABLE6_OPEN, "S_v [mm]"),
-                                        ("velocity-pid", PAPER_TABLE6_PID, "v_d [mm/s]")):
+    for controller, paper_of, label in ((OPEN_LOOP, PAPER_TABLE6_OPEN, "S_v [mm]"),
+                                        (VELOCITY_PID, PAPER_TABLE6_PID, "v_d [mm/s]")):
         crecs = [r for r in recs if r["controller"] == controller]
         if not crecs:
             continue
@@ -463,7 +464,7 @@ def summarize_table6(records) -> str:
                 row.append(f"{np.mean(v):.2f} ± {np.mean(sd):.2f}" if cell else "-")
             row.append(f"{np.mean(metric_values(vrecs, 'path_velocity_mm_s')):.2f}")
             paper = paper_of.get(value)
-            if controller == "velocity-pid":
+            if controller == VELOCITY_PID:
                 dv = abs(value - np.mean(metric_values(vrecs, "mean_velocity_mm_s")))
                 deltas.append(dv)
                 row.append(f"{dv:.2f}")
@@ -473,7 +474,7 @@ def summarize_table6(records) -> str:
                 row.append(" | ".join(f"{m:.2f} ± {s:.2f}" for m, s in paper) if paper else "-")
             rows.append(row)
         head = [label] + [f"F_d {f:g} N: v_m ± SD [mm/s]" for f in targets] + ["path speed [mm/s]"]
-        head += (["delta-v [mm/s]", "paper (0.2 | 0.4 | 0.6 N)"] if controller == "velocity-pid"
+        head += (["delta-v [mm/s]", "paper (0.2 | 0.4 | 0.6 N)"] if controller == VELOCITY_PID
                  else ["paper (0.2 | 0.4 | 0.6 N)"])
         summary = f"velocity SD average {np.mean(sds):.2f} mm/s"
         if deltas:
@@ -497,22 +498,15 @@ def summarize_finger(records: list[dict]) -> str:
 
 def plot_finger_figure(args: argparse.Namespace):
     """Fig. 5-like traces (fuzzy vs the bulb-tuned PID on plate no. 25) and sliding fidelity."""
-    from pathlib import Path
-
-    import matplotlib
+    import matplotlib  # start-up cost: pyplot takes ~0.6 s to import, needed only for --figure
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hapticsim.systems.finger.protocol import ExplorationSetup, explore
-    from hapticsim.bench.runner import read_results
-    from hapticsim.controllers.pid import PidGains
-    from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
-
     best = None
     if args.out:
         best, _ = fig5_selection(read_results(args.out))
-    gains = PidGains(*(float(g) for g in best.partition(":")[2].split("/"))) if best else None
+    gains = parse_force_law(best).gains if best else None
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5))
     for law, colour in (("fuzzy", "tab:blue"), ("pid", "tab:red")):
         setup = ExplorationSetup(object=FIG5_TEST_OBJECT, target_force_n=FIG5_TARGET_N, stage=args.stage,
