@@ -102,7 +102,7 @@ ADAPTIVE, FIXED = str(FuzzySession(adaptive=True)), str(FuzzySession(adaptive=Fa
 OPEN_LOOP, VELOCITY_PID = str(VelocityMode(closed_loop=False)), str(VelocityMode(closed_loop=True))
 #: Rerun signals: the contact point in {O} (the trajectory) and on the tip in {E}.
 SIGNAL_LABELS = {"contact_position_mm": ("x_O", "y_O"), "contact_tip_mm": ("y_E", "z_E"),
-                 "joint_rad": ("theta_1", "theta_2")}
+                 "joint_rad": ("theta_1", "theta_2"), "joint_cmd_rad": ("theta_1", "theta_2")}
 
 
 def path_velocity_mm_s(position_mm: np.ndarray, duration_s: float, stride: int = 10) -> float:

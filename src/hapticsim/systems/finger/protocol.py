@@ -102,6 +102,8 @@ class ExplorationSetup:
             raise ConfigError(f"target velocity must be within 0..20 mm/s, got {v!r}")
         if not (math.isfinite(self.alpha_k) and 0.0 < self.alpha_k <= 10.0):
             raise ConfigError(f"alpha_k must be within 0..10, got {self.alpha_k!r}")
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise ConfigError(f"max_steps must be an int >= 1, got {self.max_steps!r}")
 
 
 @dataclass
