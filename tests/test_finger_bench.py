@@ -208,3 +208,51 @@ def test_trial_whose_controller_does_not_fit_its_part_is_refused():
                                                    "max_steps": 50}], [0])[0]
     with pytest.raises(ConfigError, match="runs part 'table6', not 'fig5'"):
         run_finger_trial(trial, want_signals=False)
+
+
+class _NoTruthPlant:
+    """The MuJoCo finger seen through the Plant protocol only, as a hardware plant would be."""
+
+    truth = None
+
+    def __init__(self, plant):
+        self._plant, self.control_dt_s = plant, plant.control_dt_s
+
+    def reset(self, seed=None):
+        return self._plant.reset(seed)
+
+    def apply(self, command):
+        return self._plant.apply(command)
+
+    def step(self):
+        return self._plant.step()
+
+    def status(self):
+        return self._plant.status()
+
+    def close(self):
+        self._plant.close()
+
+    @property
+    def command(self):
+        return self._plant.command
+
+
+def test_exploration_runs_on_a_plant_without_truth_and_leaves_truth_signals_out():
+    from hapticsim.plant import Plant
+    from hapticsim.systems.finger.plant import FingerMujocoPlant
+    from hapticsim.systems.finger.task import ExplorationTask, ExplorationTaskParams
+
+    setup = ExplorationSetup(object="smooth_plate", target_force_n=0.4, stage="fixed", max_steps=200)
+    plant = _NoTruthPlant(FingerMujocoPlant("smooth_plate"))
+    assert isinstance(plant, Plant) and isinstance(plant._plant, Plant)
+    task = ExplorationTask(plant, ExplorationTaskParams(target_force_n=0.4))
+    blind = explore(setup, seed=1, want_signals=True, task=task)
+    sim = explore(setup, seed=1, want_signals=True)
+    assert "true_force_n" in sim.signals and "pose/object" in sim.signals
+    assert "true_force_n" not in blind.signals and "pose/object" not in blind.signals
+    assert set(blind.metrics) == set(sim.metrics)
+    assert blind.metrics["settled"] == 1.0 and 0.2 < blind.metrics["mean_force_n"] < 0.6
+    # the applied commands are what the plant clamped to its joint ranges
+    low, high = plant._plant.joint_low, plant._plant.joint_high
+    assert ((low <= blind.signals["joint_cmd_rad"]) & (blind.signals["joint_cmd_rad"] <= high)).all()

@@ -206,3 +206,49 @@ def test_surface_normal_removes_the_radial_angle_bias_on_a_plate():
         env.close()
     assert abs(angles["surface"] + 90.0) < 2.5, angles
     assert abs(angles["radial"] + 90.0) > 4.0, angles
+
+
+def test_recording_option_writes_each_episode_to_a_rerun_file(tmp_path):
+    """gymnasium.make(..., recording=FILE.rrd) logs normal force, target, K, S_v and the contact point."""
+    import subprocess
+
+    from conftest import rerun_cli
+
+    path = tmp_path / "episodes.rrd"
+    env = gym.make("hapticsim/FingerExplore-v0", object="bulb", max_steps=30, recording=str(path))
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        for _ in range(30):
+            *_, terminated, truncated, _ = env.step(np.array([0.3, -0.5]))
+            if terminated or truncated:
+                break
+    env.close()
+    assert path.stat().st_size > 5_000
+    rerun = rerun_cli()
+    if rerun is None:
+        return
+    printed = subprocess.run([rerun, "rrd", "print", "-v", str(path)], capture_output=True, text=True)
+    assert printed.returncode == 0, printed.stderr
+    for episode in (0, 1):
+        for signal in ("normal_force_n", "target_force_n", "k", "step_mm", "contact_position_mm/x_O",
+                       "contact_position_mm/y_O"):
+            assert f"finger/episode_{episode}/{signal}" in printed.stdout
+
+
+def test_no_recording_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    env = FingerExploreEnv(**FAST)
+    env.reset(seed=0)
+    env.step(np.array([0.3, -0.5]))
+    env.close()
+    assert not env.recording.enabled and list(tmp_path.iterdir()) == []
+
+
+def test_info_has_the_applied_command_and_truth_only_from_the_sim_truth(env):
+    _, info = env.reset(seed=2)
+    _, _, _, _, info = env.step(np.array([0.2, 0.0]))
+    plant = env.unwrapped.plant
+    low, high = plant.joint_low, plant.joint_high
+    assert np.all(low <= info["joint_cmd_rad"]) and np.all(info["joint_cmd_rad"] <= high)
+    np.testing.assert_array_equal(info["joint_cmd_rad"], plant.command.joint_ref_rad)
+    assert info["stage_pos_m"].shape == (3,) and info["true_contact_force_n"] >= 0.0

@@ -157,7 +157,8 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     own_task = task is None
     if own_task:
         task = sim_task(setup)
-    elif (task.plant.object_name, task.params.target_force_n) != (setup.object, setup.target_force_n):
+    elif (getattr(task.plant, "object_name", setup.object), task.params.target_force_n) != (
+            setup.object, setup.target_force_n):  # a plant other than the sim may not name its object
         raise ValueError("the task passed to explore() was made for another object or target")
     dt = task.dt_s
     controller = make_controller(setup, task, fuzzy_params, pid_gains)
