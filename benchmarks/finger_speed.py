@@ -170,8 +170,8 @@ def main() -> None:
 
     def table2_ik():
         for _ in range(n_parts):
-            nxt = next_position(position, u.normal_angle, -0.1, 0.55, TARGET_N, 0.25, EPISODE_STEP_MM)
-            inverse_kinematics(nxt.position_mm, contact_tip, u.geometry, near_rad=frame.joint_pos_rad)
+            nxt = next_position(position, u.task.state.normal_angle_rad, -0.1, 0.55, TARGET_N, 0.25, EPISODE_STEP_MM)
+            inverse_kinematics(nxt.position_mm, contact_tip, u.task.geometry, near_rad=frame.joint_pos_rad)
 
     def law_calls():
         fl = FuzzyForceLaw()
