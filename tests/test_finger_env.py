@@ -252,3 +252,47 @@ def test_info_has_the_applied_command_and_truth_only_from_the_sim_truth(env):
     assert np.all(low <= info["joint_cmd_rad"]) and np.all(info["joint_cmd_rad"] <= high)
     np.testing.assert_array_equal(info["joint_cmd_rad"], plant.command.joint_ref_rad)
     assert info["stage_pos_m"].shape == (3,) and info["true_contact_force_n"] >= 0.0
+
+
+def test_plant_conforms_to_the_plant_protocol_and_apply_returns_the_clamped_command():
+    from hapticsim.plant import Plant
+    from hapticsim.systems.finger.frames import FingerCommand
+
+    plant = FingerMujocoPlant("smooth_plate")
+    assert isinstance(plant, Plant)
+    frame = plant.reset(seed=0)
+    assert isinstance(frame, FingerFrame) and frame.faults == ()
+    with pytest.raises(ValueError):
+        frame.force_n[0] = 1.0  # frames are read-only
+    applied = plant.apply(FingerCommand(np.array([10.0, -10.0])))
+    np.testing.assert_array_equal(applied.joint_ref_rad, [plant.joint_high[0], plant.joint_low[1]])
+    np.testing.assert_array_equal(plant.command.joint_ref_rad, applied.joint_ref_rad)
+    with pytest.raises(TypeError, match="FingerCommand"):
+        plant.apply(np.zeros(2))
+    with pytest.raises(ValueError, match="NaN"):
+        FingerCommand(np.array([0.0, np.nan]))
+    plant.step()
+    assert plant.status().healthy and plant.status().warnings == 0
+    with pytest.raises(ValueError, match="valid: hover, touch"):
+        FingerStart(keyframe="above")
+
+
+def test_sim_truth_agrees_with_the_contact_probe_and_the_encoders():
+    """The truth's contact force is MuJoCo's tip contact force; its joints are the frame's."""
+    from hapticsim.controllers.exploration import ExplorationController
+    from hapticsim.systems.finger.task import ExplorationTask
+
+    plant = FingerMujocoPlant("smooth_plate")
+    task = ExplorationTask(plant)
+    state, _ = task.reset(seed=0)
+    controller = ExplorationController(task.controller_params)
+    for _ in range(50):
+        state = task.tick(controller(state.reading())).state
+    contact, tip = plant.truth.contact(), plant.truth.tip_contact()
+    assert contact.in_contact and tip is not None and tip.count >= 1
+    assert np.linalg.norm(contact.contact_force_world_n) == pytest.approx(np.linalg.norm(tip.force_tip_n), rel=1e-9)
+    assert tip.normal_force_n == pytest.approx(state.normal_force_n, abs=0.05)  # ICS on the noisy F/T
+    # the encoders are sampled at the start of the last 2 ms physics step: one step of motion behind qpos
+    lag = np.abs(plant.truth.joint_pos_rad() - state.frame.joint_pos_rad)
+    assert np.all(lag <= 1.5 * np.abs(state.frame.joint_vel_rad_s) * plant.truth.model.opt.timestep + 1e-9), lag
+    np.testing.assert_allclose(plant.truth.true_wrench()[0], state.frame.force_n, atol=0.02)
