@@ -15,6 +15,11 @@ One control period (100 Hz in the paper, Sec. 2 / Fig. 3):
     theta_N = theta_12 - theta_c with theta_c = atan2(z_c, y_c) (`normal_angle_rad`).
     The finger then goes to P_next through inverse kinematics (Algorithm 2, line 8).
 
+`ExplorationController` is steps 2-4 for one period, `controller(ContactReading) ->
+ExplorationCommand`; `steer(k, S_v, reading)` is step 4 alone, for K and S_v chosen
+elsewhere (an RL agent). Both the finger's env and its bench call it, so the law is
+composed once.
+
 theta_N points from the tip's centre through the contact point, i.e. along the force the
 finger applies to the object ("the real normal force" of Fig. 4); K > 0 moves towards the
 object (close), K < 0 away from it (leave). At zero force error the step is along the
