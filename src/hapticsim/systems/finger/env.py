@@ -191,14 +191,15 @@ class FingerExploreEnv(gym.Env):
         state, approach_steps = self.task.reset(seed, float(area_mm))
         self.steps = 0
         self.recording.next_episode()
-        return state.observation(), self._info(state, approach_steps=approach_steps)
+        self._observation = state.observation()
+        return self._observation.copy(), self._info(state, approach_steps=approach_steps)
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action contains NaN or inf: {action}")
         k, step_mm = self.action_to_physical(action)
-        command = self.controller.steer(k, step_mm, self.task.state.reading())
+        command = self.controller.steer(k, step_mm, self.task.state.reading(self._observation))
         tick = self.task.tick(command)
         self.steps += 1
         terminated = tick.terminated
@@ -212,7 +213,8 @@ class FingerExploreEnv(gym.Env):
         info = self._info(state, k=k, step_mm=step_mm, alpha_rad=command.alpha_rad,
                           left_workspace=tick.left_workspace, contact_lost=tick.contact_lost,
                           reward_force=reward_force, reward_leave=reward_leave)
-        return state.observation(), reward_force + reward_leave, terminated, truncated, info
+        self._observation = state.observation()
+        return self._observation.copy(), reward_force + reward_leave, terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
