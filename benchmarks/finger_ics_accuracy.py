@@ -3,14 +3,14 @@
 Drives `hapticsim/FingerExplore-v0` with the paper's Mamdani force law (`FuzzyForceLaw`,
 Sec. 3.4) and a fixed step S_v (0.35 / 0.45 / 0.55 mm, Sec. 4.1), several episodes per
 object (random initial contact position), and every period in contact compares the
-contact point that ICS finds with `sim.finger_truth`'s reference: the tip-side witness
+contact point that ICS finds with `systems/finger/truth.py`'s reference: the tip-side witness
 point on the undeformed tip surface, in the tip frame {E} [mm]. ICS runs on:
 
   * contact wrench: the wrench of MuJoCo's contacts themselves (an ideal massless sensor);
   * noise-free F/T: `plant.truth.true_wrench()` (the F/T site: also sees the 5 g tip's inertia);
   * sensor model: the Nano17-like frame the env sees (filter, noise, quantisation).
 
-Why ICS is not exactly on the witness point (see `sim/finger_truth.py`): MuJoCo applies
+Why ICS is not exactly on the witness point (see `systems/finger/truth.py`): MuJoCo applies
 each contact force at `contact.pos`, the middle of the penetration (|dist|/2 inside the
 tip), so the line of action enters the surface (|dist|/2) |f_t| / |f_n| from the witness
 point, against the friction force ("friction shift" column: its prediction). Against

@@ -166,7 +166,7 @@ def test_ft_agrees_with_contact_sensor_and_ics():
     est = IntrinsicContactSensor().estimate(f_s, m_s)
     con = data.contact[0]  # pos is mid-penetration; the tip's surface point is half a depth back
     tip = model.geom("finger_tip_geom").id
-    assert con.geom1 == tip  # ellipsoid vs box: the tip is geom1, the normal points from it (sim/finger_truth.py)
+    assert con.geom1 == tip  # ellipsoid vs box: the tip is geom1, the normal points from it (systems/finger/truth.py)
     on_tip = con.pos - 0.5 * con.dist * con.frame[:3]
     true_point = rot.T @ (on_tip - data.site_xpos[model.site("finger_tip_ft").id]) * 1e3
     np.testing.assert_allclose(est.point_mm, true_point, atol=0.2)

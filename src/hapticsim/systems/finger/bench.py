@@ -3,11 +3,11 @@
 Parts (`--parts`, all by default), each a set of trials run in parallel by the runner:
 
 * fidelity: the simulator's own normal-force SD while sliding on the smooth plate at a
-  constant commanded depth, no controller, no sensor model (`sim/finger_fidelity.py`),
+  constant commanded depth, no controller, no sensor model (`systems/finger/fidelity.py`),
   ours against MuJoCo's default contact impedance; so that the tables below score the
   controller, not the solver.
 * table4: Table 4 / Sec. 4.2: per object and target force (0.2-0.7 N), 9 explorations
-  with Algorithm 3 adapting the FIS between them (`finger_protocol.adaptive_session`);
+  with Algorithm 3 adapting the FIS between them (`protocol.adaptive_session`);
   SD and MSE of the normal force averaged over the 9, the paper's row beside ours.
 * adaptive: the effect of Algorithm 3: the same 9-exploration sessions with the FIS fixed,
   at 0.6 N, against the adaptive sessions, per exploration index.
