@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hapticsim.errors import ConfigError
 from hapticsim.plant import readonly_float_array
 
 __all__ = ["FingerFrame", "FingerCommand", "FingerStart", "KEYFRAMES"]
@@ -85,7 +86,7 @@ class FingerStart:
 
     def __post_init__(self) -> None:
         if self.keyframe not in KEYFRAMES:
-            raise ValueError(f"unknown keyframe {self.keyframe!r}; valid: {', '.join(KEYFRAMES)}")
+            raise ConfigError(f"unknown keyframe {self.keyframe!r}; valid: {', '.join(KEYFRAMES)}")
         x = self.stage_x_offset_m
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not (math.isfinite(x) and abs(x) <= 0.05):
-            raise ValueError(f"stage_x_offset_m must be within -0.05..0.05 m, got {x!r}")
+            raise ConfigError(f"stage_x_offset_m must be within -0.05..0.05 m, got {x!r}")
