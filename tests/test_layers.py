@@ -25,8 +25,18 @@ import pytest
 
 import hapticsim
 
-needs_linter = pytest.mark.skipif(importlib.util.find_spec("importlinter") is None,
-                                  reason="import-linter is in the test extra: pip install -c constraints.txt -e .[test]")
+def _require_linter() -> None:
+    """import-linter is part of the test extra: its absence is a broken setup, not a skip."""
+    if importlib.util.find_spec("importlinter") is None:
+        pytest.fail("import-linter is missing: scripts/setup.sh test (pip install -c constraints.txt -e .[test])")
+
+
+needs_linter = pytest.mark.usefixtures("_linter")
+
+
+@pytest.fixture
+def _linter() -> None:
+    _require_linter()
 
 ROOT = Path(__file__).resolve().parents[1]
 _LINT = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
