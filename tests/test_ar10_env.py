@@ -70,7 +70,7 @@ def test_reset_starts_from_a_held_object(env):
     obs, info = env.reset(seed=3)
     assert info["grasp_reached"] == 1.0
     assert 0.5 < obs[1] < 1.1, obs  # thumb force near the first target (0.8 N)
-    assert info["object_drop_m"] < 0.005
+    assert info["truth_object_drop_m"] < 0.005 and not info["grasp_lost"]
 
 
 def _doc_table(doc, heading):

@@ -3,15 +3,25 @@
 Each trial: grasp phase, then one round in which F_ref steps through the targets
 (default 0.8, 1.0, 1.2 N over 30 s at 50 Hz) while the simulated person tracks it
 through myocontrol and the force controller schedules the finger gains. Metrics are
-computed on the thumb force as the sensor reports it (as in the paper's Table II) and
-on the true contact force. Trials run over controllers x objects x users x finger
-reference modes x seeds.
+computed on the thumb force as the sensor reports it (as in the paper's Table II);
+metrics named "true"/"truth" (`rmse_true_n`, `truth_dropped`, `truth_max_drop_m`)
+need the simulator's truth and are absent on a plant without one. `dropped` is the
+task's frame-based grasp-loss detector, which ends the round. Trials run over
+controllers x objects x users x finger reference modes x seeds.
+
+With ``--save-streams DIR`` every trial also writes its stream (`hapticsim.replay`);
+``--backend replay --recording FILE.npz`` replays one recorded trial's frames and
+recorded sigma_input to each of ``--controllers``, open loop, and reports each
+controller's commands (gains, joint references) beside the recorded ones.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -25,26 +35,35 @@ PAPER_TABLE_II_RMSE_N = {"heuristic": 0.0525, "fuzzy": 0.040, "nn": 0.025}
 PAPER_NAMES = {"heuristic": "Model-Based", "fuzzy": "Fuzzy-based", "nn": "Neural Network-Based"}
 
 DEFAULT_CONTROLLERS = ("heuristic", "fuzzy", "nn", "pid")
-SIGNAL_LABELS = {"force_n": ("thumb", "index", "middle"), "true_force_n": ("thumb", "index", "middle"),
-                 "gains": ("thumb", "index", "middle")}
+BACKENDS = ("sim", "replay")
+FINGERS = ("thumb", "index", "middle")
+SIGNAL_LABELS = {"force_n": FINGERS, "true_force_n": FINGERS, "gains": FINGERS,
+                 "recorded_gains": FINGERS}
+#: Tolerances of the replay comparison: a gain within 0.05 (5 % of the largest gain,
+#: 1.0) and a joint reference within 1 mrad (0.06 deg) count as the same command.
+REPLAY_GAIN_TOL = 0.05
+REPLAY_JOINT_TOL_RAD = 1e-3
 
 
 def tracking_metrics(time_s: np.ndarray, force_ref_n: np.ndarray, thumb_n: np.ndarray,
-                     true_thumb_n: np.ndarray, band_n: float, dropped: bool) -> dict[str, float]:
+                     true_thumb_n: np.ndarray | None, band_n: float, dropped: bool) -> dict[str, float]:
     """RMSE, SD, overshoot and time in band of the thumb force against F_ref.
 
     RMSE is over every sample of the round, as the paper's RMSE "over a time window of n
-    samples". Overshoot is the largest excess over F_ref within each level after the
-    reference steps up, averaged over the step-ups. Time in band is the fraction of
-    samples within +-band_n.
+    samples" (Table II of the AR10 paper). Overshoot is the largest excess over F_ref
+    within each level after the reference steps up, averaged over the step-ups. Time in
+    band is the fraction of samples within +-band_n. `rmse_true_n` (the true contact
+    force's RMSE) only when `true_thumb_n` is given (a plant with truth).
     """
     error = thumb_n - force_ref_n
     levels = np.flatnonzero(np.diff(force_ref_n) > 0) + 1
     bounds = np.concatenate([levels, [len(force_ref_n)]])
     overshoots = [max(0.0, float(np.max(error[a:b]))) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    metrics = {"rmse_n": float(np.sqrt(np.mean(error**2)))}
+    if true_thumb_n is not None:
+        metrics["rmse_true_n"] = float(np.sqrt(np.mean((true_thumb_n - force_ref_n) ** 2)))
     return {
-        "rmse_n": float(np.sqrt(np.mean(error**2))),
-        "rmse_true_n": float(np.sqrt(np.mean((true_thumb_n - force_ref_n) ** 2))),
+        **metrics,
         "error_sd_n": float(np.std(error)),
         "mean_error_n": float(np.mean(error)),
         "overshoot_n": float(np.mean(overshoots)) if overshoots else 0.0,
@@ -54,43 +73,152 @@ def tracking_metrics(time_s: np.ndarray, force_ref_n: np.ndarray, thumb_n: np.nd
     }
 
 
-def run_ar10_trial(trial: Trial, want_signals: bool) -> TrialResult:
-    """Run one trial of the protocol and return its metrics (and signals if asked)."""
-    from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
+def _task_params(case: dict):
+    from hapticsim.systems.ar10.task import Ar10TaskParams
+
+    return Ar10TaskParams(targets_n=tuple(case["targets"]), round_duration_s=case["duration"],
+                          finger_reference=case["finger_reference"])
+
+
+def run_ar10_trial(trial: Trial, want_signals: bool, stream_out: str | Path | None = None) -> TrialResult:
+    """Run one trial of the protocol and return its metrics (and signals if asked).
+
+    With `stream_out` the trial's stream (every control tick from reset) is written there.
+    """
+    from hapticsim.systems.ar10.task import Ar10TripodTask
 
     case = trial.case_dict
-    params = Ar10TaskParams(targets_n=tuple(case["targets"]), round_duration_s=case["duration"],
-                            finger_reference=case["finger_reference"])
-    task = Ar10TripodTask(case["object"], user=case["user"], controller=trial.controller, params=params)
-    task.reset(trial.seed)
+    params = _task_params(case)
+    task = Ar10TripodTask(case["object"], user=case["user"], controller=trial.controller, params=params,
+                          stream_out=stream_out)
+    truth = task.plant.truth
     n = params.round_steps
-    time_s, ref, force, true_force = np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
+    time_s, ref, force = np.zeros(n), np.zeros(n), np.zeros((n, 3))
     sigma, gains, vibration = np.zeros(n), np.zeros((n, 3)), np.zeros(n)
-    object_pose = np.zeros((n, 7)) if want_signals else None
-    dropped = False
+    true_force = np.zeros((n, 3)) if truth is not None else None
+    object_pose = np.zeros((n, 7)) if want_signals and truth is not None else None
+    max_drop_m = 0.0
     steps = 0
-    for steps in range(1, n + 1):
-        record = task.step()
-        i = steps - 1
-        time_s[i], ref[i], sigma[i], vibration[i] = record.frame.time_s, record.force_ref_n, record.sigma_input, record.vibration
-        force[i], gains[i] = record.frame.force_magnitude_n, record.gains
-        true_force[i] = task.plant.true_force_magnitude_n()
-        if want_signals:
-            truth = task.plant.truth()
-            object_pose[i, :3], object_pose[i, 3:] = truth.object_pos_m, truth.object_quat
-        if task.dropped():
-            dropped = True
-            break
+    try:
+        task.reset(trial.seed)
+        for steps in range(1, n + 1):
+            record = task.step()
+            i = steps - 1
+            time_s[i], ref[i], sigma[i], vibration[i] = (record.frame.time_s, record.force_ref_n,
+                                                         record.sigma_input, record.vibration)
+            force[i], gains[i] = record.frame.force_magnitude_n, record.gains
+            if truth is not None:
+                true_force[i] = truth.true_force_magnitude_n()
+                max_drop_m = max(max_drop_m, truth.object_drop_m())
+                if object_pose is not None:
+                    object_pose[i, :3], object_pose[i, 3:] = truth.object_pose()
+            if task.dropped():
+                break
+    except BaseException:
+        task.close_stream(complete=False)  # what finished is kept, marked incomplete
+        raise
+    task.close_stream()
     sl = slice(0, steps)
-    metrics = tracking_metrics(time_s[sl], ref[sl], force[sl, 0], true_force[sl, 0], params.band_n, dropped)
+    metrics = tracking_metrics(time_s[sl], ref[sl], force[sl, 0],
+                               None if true_force is None else true_force[sl, 0], params.band_n, task.dropped())
     metrics.update(task.grasp_record)
-    metrics["warnings"] = float(task.plant.warnings())
+    metrics["warnings"] = float(task.plant.status().warnings)
+    if truth is not None:
+        metrics["truth_dropped"] = float(max_drop_m > params.drop_threshold_m)
+        metrics["truth_max_drop_m"] = max_drop_m
     signals = None
     if want_signals:
-        signals = {"force_ref_n": ref[sl], "force_n": force[sl], "true_force_n": true_force[sl],
-                   "sigma_input": sigma[sl], "gains": gains[sl], "vibration": vibration[sl],
-                   "pose/object": object_pose[sl]}
+        signals = {"force_ref_n": ref[sl], "force_n": force[sl], "sigma_input": sigma[sl],
+                   "gains": gains[sl], "vibration": vibration[sl]}
+        if truth is not None:
+            signals["true_force_n"] = true_force[sl]
+            signals["pose/object"] = object_pose[sl]
     return TrialResult(metrics, signals, time_s[sl] - time_s[0], SIGNAL_LABELS)
+
+
+def stream_file_name(trial: Trial) -> str:
+    """``<controller>_<object>_<user>_<finger_reference>_seed<k>.npz``, file-name safe."""
+    case = trial.case_dict
+    name = f"{trial.controller}_{case['object']}_{case['user']}_{case['finger_reference']}_seed{trial.seed}"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", name) + ".npz"
+
+
+def run_ar10_trial_saving_stream(trial: Trial, want_signals: bool, stream_dir: str) -> TrialResult:
+    """`run_ar10_trial` writing the trial's stream to `stream_dir`/`stream_file_name(trial)`."""
+    return run_ar10_trial(trial, want_signals, Path(stream_dir) / stream_file_name(trial))
+
+
+def command_differences(recorded: dict[str, np.ndarray], replayed: dict[str, np.ndarray]) -> dict[str, float]:
+    """A replayed controller's commands beside the recorded ones, per tick.
+
+    `recorded`/`replayed` hold ``joint_ref_rad`` (n, n_J), ``gains`` (n, 3) and
+    ``sigma_input`` (n,). Returns per finger the RMS and largest |difference| of the
+    gains, over all joints those of the joint references, the fractions of ticks within
+    `REPLAY_GAIN_TOL` / `REPLAY_JOINT_TOL_RAD` and bit-identical, and the mean gains.
+    """
+    n = min(len(recorded["gains"]), len(replayed["gains"]))
+    d_gain = replayed["gains"][:n] - recorded["gains"][:n]
+    d_q = replayed["joint_ref_rad"][:n] - recorded["joint_ref_rad"][:n]
+    d_sigma = replayed["sigma_input"][:n] - recorded["sigma_input"][:n]
+    metrics = {"ticks": float(n)}
+    for k, finger in enumerate(FINGERS):
+        metrics[f"gain_rms_diff_{finger}"] = float(np.sqrt(np.mean(d_gain[:, k] ** 2))) if n else 0.0
+        metrics[f"gain_max_diff_{finger}"] = float(np.max(np.abs(d_gain[:, k]))) if n else 0.0
+        metrics[f"recorded_gain_mean_{finger}"] = float(np.mean(recorded["gains"][:n, k])) if n else 0.0
+        metrics[f"replayed_gain_mean_{finger}"] = float(np.mean(replayed["gains"][:n, k])) if n else 0.0
+    metrics["gains_within_tol"] = float(np.mean(np.all(np.abs(d_gain) <= REPLAY_GAIN_TOL, axis=1))) if n else 0.0
+    metrics["joint_ref_rms_diff_rad"] = float(np.sqrt(np.mean(d_q**2))) if n else 0.0
+    metrics["joint_ref_max_diff_rad"] = float(np.max(np.abs(d_q))) if n else 0.0
+    metrics["joint_ref_within_tol"] = float(np.mean(np.all(np.abs(d_q) <= REPLAY_JOINT_TOL_RAD, axis=1))) if n else 0.0
+    metrics["sigma_rms_diff"] = float(np.sqrt(np.mean(d_sigma**2))) if n else 0.0
+    same = np.all(d_q == 0.0, axis=1) & np.all(d_gain == 0.0, axis=1) & (d_sigma == 0.0)
+    metrics["identical_ticks"] = float(np.mean(same)) if n else 0.0
+    return metrics
+
+
+def replay_trial_task(recording: str | Path, controller: str):
+    """`Ar10TripodTask.from_recording(recording, controller, keep_stream=True)`."""
+    from hapticsim.systems.ar10.task import Ar10TripodTask
+
+    return Ar10TripodTask.from_recording(recording, controller, keep_stream=True)
+
+
+def run_ar10_replay_trial(trial: Trial, want_signals: bool, stream_out: str | Path | None = None) -> TrialResult:
+    """Replay the recording of `trial.case["recording"]` to `trial.controller`, open loop.
+
+    The recorded frames and the recorded person's sigma_input drive the controller (a
+    recording cannot react); metrics compare its commands with the recorded ones
+    (`command_differences`). With `stream_out` the replayed stream is written there.
+    """
+    from hapticsim.replay import ReplayEnded
+
+    task = replay_trial_task(trial.case_dict["recording"], trial.controller)
+    task.stream_out = stream_out
+    plant = task.plant
+    try:
+        task.reset(0)
+        while not plant.at_end and not task.round_done:
+            task.step()
+    except ReplayEnded:
+        raise ConfigError(f"{plant.stream.path} ends after {plant.stream.n_ticks} ticks, "
+                          "before the grasp phase of its protocol is over") from None
+    stream = task.close_stream()
+    replay = stream.arrays()
+    recorded = {"gains": plant.stream.signals["gains"], "sigma_input": plant.stream.signals["sigma_input"],
+                "joint_ref_rad": plant.stream.commands["joint_ref_rad"]}
+    replayed = {"gains": replay["signal/gains"], "sigma_input": replay["signal/sigma_input"],
+                "joint_ref_rad": replay["command/joint_ref_rad"]}
+    metrics = command_differences(recorded, replayed)
+    metrics["warnings"] = float(plant.status().warnings)
+    n = int(metrics["ticks"])
+    time_s = plant.stream.frames["time_s"][1:n + 1]
+    signals = None
+    if want_signals:
+        signals = {"gains": replayed["gains"][:n], "recorded_gains": recorded["gains"][:n],
+                   "joint_ref_diff_rad": np.abs(replayed["joint_ref_rad"][:n] - recorded["joint_ref_rad"][:n]).max(axis=1),
+                   "force_n": np.sqrt(np.sum(plant.stream.frames["fingertip_force_n"][1:n + 1] ** 2, axis=2)),
+                   "sigma_input": recorded["sigma_input"][:n]}
+    return TrialResult(metrics, signals, time_s - time_s[0] if n else time_s, SIGNAL_LABELS)
 
 
 @dataclass
@@ -117,7 +245,16 @@ class Ar10Bench:
                                  "(several to compare; default: thumb)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="also plot one trial per controller (first object, user and seed) "
-                                 "like Figs. 11-13 of the paper")
+                                 "like Figs. 11-13 of the paper (replay: each controller's gains "
+                                 "beside the recorded ones)")
+        parser.add_argument("--backend", choices=BACKENDS, default="sim",
+                            help="sim (default) or replay: evaluate --controllers open loop on the "
+                                 "recorded trial --recording (object, user and protocol come from it)")
+        parser.add_argument("--recording", default=None, metavar="FILE.npz",
+                            help="stream file to replay (from --save-streams or run ar10 --save-stream)")
+        parser.add_argument("--save-streams", default=None, metavar="DIR",
+                            help="write every trial's stream of frames and applied commands to DIR "
+                                 "(one .npz per trial; see hapticsim.replay)")
         parser.set_defaults(seeds=3)
 
     def build(self, args: argparse.Namespace):
@@ -128,6 +265,11 @@ class Ar10Bench:
 
         for spec in args.controllers:
             make_force_controller(spec, 0.02)  # fails early, naming the valid specs
+        backend = getattr(args, "backend", "sim")
+        if backend == "replay":
+            return self._build_replay(args)
+        if getattr(args, "recording", None):
+            raise ConfigError("--recording needs --backend replay")
         for name in args.objects:
             if name not in AR10_OBJECTS:
                 raise ConfigError(f"unknown object {name!r}; valid: {', '.join(AR10_OBJECTS)}")
@@ -142,15 +284,27 @@ class Ar10Bench:
         cases = [{"object": o, "user": u, "finger_reference": f, "targets": tuple(args.targets),
                   "duration": args.duration}
                  for o in args.objects for u in args.users for f in args.finger_reference]
-        return make_trials("ar10", args.controllers, cases, range(args.seeds)), run_ar10_trial
+        trials = make_trials("ar10", args.controllers, cases, range(args.seeds))
+        return trials, _with_streams(run_ar10_trial, getattr(args, "save_streams", None))
+
+    def _build_replay(self, args: argparse.Namespace):
+        if not args.recording:
+            raise ConfigError("--backend replay needs --recording FILE.npz")
+        replay_trial_task(args.recording, args.controllers[0])  # a bad file fails here, in one line
+        trials = make_trials("ar10", args.controllers, [{"backend": "replay", "recording": str(args.recording)}], [0])
+        return trials, _with_streams(run_ar10_replay_trial, getattr(args, "save_streams", None))
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
+        if getattr(args, "backend", "sim") == "replay":
+            return summarize_replay(records, args.recording)
         return summarize_ar10(records)
 
     def figures(self, args: argparse.Namespace) -> list[str]:
         """With --figure: one representative trial per controller, re-run with signals."""
         if not args.figure:
             return []
+        if getattr(args, "backend", "sim") == "replay":
+            return [str(plot_replay(args))]
         from concurrent.futures import ProcessPoolExecutor
 
         from hapticsim.bench.figures import plot_tracking
@@ -169,6 +323,72 @@ class Ar10Bench:
                            "thumb_n": result.signals["force_n"][:, 0],
                            "sigma_input": result.signals["sigma_input"]})
         return [str(plot_tracking(panels, args.figure))]
+
+
+def _with_streams(trial_fn, stream_dir: str | None):
+    """`trial_fn`, or (with a stream directory) it writing each trial's stream there."""
+    if stream_dir is None:
+        return trial_fn
+    Path(stream_dir).mkdir(parents=True, exist_ok=True)
+    if trial_fn is run_ar10_trial:
+        return functools.partial(run_ar10_trial_saving_stream, stream_dir=str(stream_dir))
+    return functools.partial(run_replay_trial_saving_stream, stream_dir=str(stream_dir))
+
+
+def run_replay_trial_saving_stream(trial: Trial, want_signals: bool, stream_dir: str) -> TrialResult:
+    """`run_ar10_replay_trial` writing the replayed stream to `stream_dir`."""
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "-", f"replay_{trial.controller}_{Path(trial.case_dict['recording']).stem}")
+    return run_ar10_replay_trial(trial, want_signals, Path(stream_dir) / f"{name}.npz")
+
+
+def plot_replay(args: argparse.Namespace) -> Path:
+    """Each controller's gains over the recorded trial beside the recorded gains."""
+    from hapticsim.bench.figures import _pyplot
+
+    plt = _pyplot()
+    trials, _ = Ar10Bench()._build_replay(args)
+    results = [run_ar10_replay_trial(t, True) for t in trials]
+    fig, axes = plt.subplots(len(FINGERS), 1, figsize=(9, 2.4 * len(FINGERS)), sharex=True, squeeze=False)
+    for k, finger in enumerate(FINGERS):
+        ax = axes[k, 0]
+        ax.plot(results[0].time_s, results[0].signals["recorded_gains"][:, k], color="black", lw=2,
+                label="recorded")
+        for trial, result in zip(trials, results):
+            ax.plot(result.time_s, result.signals["gains"][:, k], lw=1, label=trial.controller)
+        ax.set_ylabel(f"K {finger}")
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time since reset [s]")
+    fig.suptitle(f"Replay of {Path(args.recording).name}: gains of each controller, open loop")
+    fig.tight_layout()
+    path = Path(args.figure)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def summarize_replay(records: list[dict], recording: str) -> str:
+    """Each controller's commands beside the recorded ones (from `command_differences`)."""
+    from hapticsim.replay import read_stream
+
+    recorded_by = (read_stream(recording).meta.get("provenance") or {}).get("controller", "?")
+    rows = []
+    for record in records:
+        m = record["metrics"]
+        if record.get("status") != "ok":
+            rows.append([record["controller"], "error"] + [""] * 7)
+            continue
+        rows.append([record["controller"], f"{m['ticks']:.0f}", f"{m['identical_ticks']:.2f}",
+                     " / ".join(f"{m[f'gain_rms_diff_{f}']:.3f}" for f in FINGERS),
+                     " / ".join(f"{m[f'gain_max_diff_{f}']:.3f}" for f in FINGERS),
+                     f"{m['gains_within_tol']:.2f}", f"{m['joint_ref_rms_diff_rad']:.4f}",
+                     f"{m['joint_ref_max_diff_rad']:.4f}", f"{m['joint_ref_within_tol']:.2f}"])
+    return format_table(
+        ["controller", "ticks", "identical", "gain RMS diff T/I/M", "gain max diff T/I/M",
+         f"gains within {REPLAY_GAIN_TOL}", "q_ref RMS diff [rad]", "q_ref max diff [rad]",
+         f"q_ref within {REPLAY_JOINT_TOL_RAD} rad"], rows,
+        title=f"AR10 replay of {recording} (recorded with {recorded_by}): each controller's commands, "
+              "open loop on the recorded frames and sigma_input, beside the recorded ones")
 
 
 def _paper(controller: str) -> str:

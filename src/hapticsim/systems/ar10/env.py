@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
-from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
+from hapticsim.mujoco_io import OffscreenCamera
+from hapticsim.recording import EpisodeRecording
+from hapticsim.replay import END_OF_RECORDING
+from hapticsim.systems.ar10.frames import TRIPOD_FINGERS
+from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 
 ROLES = ("force_controller", "person")
-BACKENDS = ("sim",)
+BACKENDS = ("sim", "replay")
 
 
 class Ar10TripodEnv(gym.Env):
@@ -57,7 +61,7 @@ class Ar10TripodEnv(gym.Env):
 
     ## Rewards
     `reward = tracking + drop` with tracking = -abs(‖f_T‖ - F_ref) [N] each step and
-    drop = -`drop_penalty` on the step the object falls; both terms are in `info`.
+    drop = -`drop_penalty` on the step the grasp is lost; both terms are in `info`.
 
     ## Starting State
     `reset` performs the grasp phase of Sec. V-A with the built-in person and
@@ -65,18 +69,37 @@ class Ar10TripodEnv(gym.Env):
     starts from a held object. The person's myocontrol is calibrated (NMF) at reset.
 
     ## Episode End
-    Terminated when the object drops (sinks more than 2 cm); truncated when the round
-    (`round_duration_s`, default 30 s = 1500 steps) ends.
+    Terminated when the grasp is lost, detected from the fingertip forces (their sum
+    below 0.1 N for 0.1 s after the support is released, `Ar10TaskParams`); truncated
+    when the round (`round_duration_s`, default 30 s = 1500 steps) ends, or, on the
+    replay backend, when the recording ends.
+
+    ## Info
+    time_s, force_ref_n, gains, sigma_input, grasp_lost, the reward terms, and (at
+    reset) grasp_time_s, grasp_reached. Only where the plant simulates (backend "sim"):
+    truth_force_n (|true contact force| per tip [N]) and truth_object_drop_m.
 
     ## Arguments
-    object ("sphere" | "cube" | "cylinder"), role, user (a preset of
-    `hapticsim.human.USER_PRESETS`), controller (force controller spec, see
-    `hapticsim.controllers.make_force_controller`), targets (N), round_duration_s,
-    finger_reference ("thumb" | "share" | "literal"), max_gain, drop_penalty,
-    render_mode (None | "rgb_array"), backend ("sim").
+    - object ("sphere" | "cube" | "cylinder"), role, user (a preset of
+      `hapticsim.human.USER_PRESETS`), controller (force controller spec, see
+      `hapticsim.controllers.make_force_controller`), targets (N), round_duration_s,
+      finger_reference ("thumb" | "share" | "literal"), max_gain, drop_penalty,
+      render_mode (None | "rgb_array", sim only), width, height.
+    - backend: "sim" (MuJoCo) or "replay": the recorded frames of `stream` (an .npz
+      written by a run's stream, `hapticsim.replay`) are played back open loop; the
+      recorded person's sigma_input drives the hand (a recording cannot react) and the
+      agent (or `controller`) computes commands against them. object, user, targets,
+      round_duration_s and finger_reference then come from the recording.
+    - stream: the recording to replay (backend "replay" only).
+    - stream_out: save each episode's stream (frames, applied commands, F_ref,
+      sigma_input, gains) to this .npz; episode k > 0 goes to `<stem>_<k>.npz`.
+    - recording: a Rerun .rrd path; force, F_ref, gains and sigma_input are logged
+      per step under ``ar10/episode_<k>/`` and flushed at the next reset and by `close`.
 
     ## Version History
-    v0: first version.
+    v0: first version. Episodes now end on the frame-based grasp-loss detector (the
+    same trials as the truth's 2 cm drop, about 0.1 s apart); truth entries of `info`
+    are renamed truth_* and present only on the sim backend.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -85,7 +108,8 @@ class Ar10TripodEnv(gym.Env):
                  controller: str = "fuzzy", targets: tuple[float, ...] = (0.8, 1.0, 1.2),
                  round_duration_s: float = 30.0, finger_reference: str = "thumb",
                  max_gain: float = 1.0, drop_penalty: float = 10.0, render_mode: str | None = None,
-                 backend: str = "sim", width: int = 320, height: int = 240) -> None:
+                 backend: str = "sim", width: int = 320, height: int = 240, stream: str | None = None,
+                 stream_out: str | None = None, recording: str | None = None) -> None:
         if role not in ROLES:
             raise ConfigError(f"unknown role {role!r}; valid: {', '.join(ROLES)}")
         if backend not in BACKENDS:
@@ -94,9 +118,23 @@ class Ar10TripodEnv(gym.Env):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if not (np.isfinite(max_gain) and max_gain > 0):
             raise ConfigError(f"max_gain must be > 0, got {max_gain}")
-        params = Ar10TaskParams(targets_n=tuple(float(t) for t in targets),
-                                round_duration_s=float(round_duration_s), finger_reference=finger_reference)
-        self.task = Ar10TripodTask(object, user=user, controller=controller, params=params)
+        if backend == "replay":
+            if stream is None:
+                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
+            if render_mode is not None:
+                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+            self.task = Ar10TripodTask.from_recording(stream, controller)
+        else:
+            if stream is not None:
+                raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
+            params = Ar10TaskParams(targets_n=tuple(float(t) for t in targets),
+                                    round_duration_s=float(round_duration_s), finger_reference=finger_reference)
+            self.task = Ar10TripodTask(object, user=user, controller=controller, params=params)
+        self.backend = backend
+        self.stream_out = None if stream_out is None else Path(stream_out)
+        self._episode = -1
+        labels = {"force_n": TRIPOD_FINGERS, "gains": TRIPOD_FINGERS}
+        self._recording = EpisodeRecording(recording, "ar10", labels)
         self.role = role
         self.max_gain = float(max_gain)
         self.drop_penalty = float(drop_penalty)
@@ -117,17 +155,36 @@ class Ar10TripodEnv(gym.Env):
 
     def _info(self, **extra: Any) -> dict[str, Any]:
         record = self.task.last
-        truth = self.task.plant.truth()
-        return {"time_s": record.frame.time_s, "force_ref_n": record.force_ref_n,
+        info = {"time_s": record.frame.time_s, "force_ref_n": record.force_ref_n,
                 "gains": record.gains.copy(), "sigma_input": record.sigma_input,
-                "true_force_n": np.linalg.norm(truth.contact_force_n, axis=1),
-                "object_drop_m": truth.object_drop_m, **extra}
+                "grasp_lost": self.task.grasp_lost}
+        truth = self.task.plant.truth
+        if truth is not None:
+            info["truth_force_n"] = truth.true_force_magnitude_n()
+            info["truth_object_drop_m"] = truth.object_drop_m()
+        info.update(extra)
+        return info
+
+    def _stream_path(self) -> Path | None:
+        if self.stream_out is None or self._episode == 0:
+            return self.stream_out
+        return self.stream_out.with_name(f"{self.stream_out.stem}_{self._episode}{self.stream_out.suffix}")
+
+    def _log(self) -> None:
+        record = self.task.last
+        self._recording.add(record.frame.time_s, force_n=record.frame.force_magnitude_n,
+                            force_ref_n=record.force_ref_n, gains=np.array(record.gains),
+                            sigma_input=record.sigma_input)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is None:
             seed = int(self.np_random.integers(2**31))
+        self._episode += 1
+        self._recording.next_episode()
+        self.task.stream_out = self._stream_path()
         self.task.reset(seed)
+        self._log()
         return self._observation(), self._info(**self.task.grasp_record)
 
     def step(self, action):
@@ -139,10 +196,14 @@ class Ar10TripodEnv(gym.Env):
             record = self.task.step(gains=(action + 1.0) * 0.5 * self.max_gain)
         else:
             record = self.task.step(sigma_input=0.5 * float(action[0]))
+        self._log()
         tracking = -abs(float(record.frame.force_magnitude_n[0]) - record.force_ref_n)
         terminated = self.task.dropped()
         drop = -self.drop_penalty if terminated else 0.0
-        truncated = self.task.round_done and not terminated
+        ended = self.task.round_done or END_OF_RECORDING in self.task.plant.status().faults
+        truncated = ended and not terminated
+        if terminated or truncated:
+            self.task.close_stream()
         info = self._info(reward_tracking=tracking, reward_drop=drop)
         return self._observation(), tracking + drop, terminated, truncated, info
 
@@ -152,9 +213,11 @@ class Ar10TripodEnv(gym.Env):
         if self._renderer is None:
             self._renderer = OffscreenCamera(self.task.plant.model, *self._size, distance=0.35,
                                              azimuth=135.0, elevation=-25.0)
-        return self._renderer.render(self.task.plant.data, self.task.plant.truth().object_pos_m)
+        return self._renderer.render(self.task.plant.data, self.task.plant.truth.object_pose()[0])
 
     def close(self):
+        self.task.close_stream()
+        self._recording.close()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -2,15 +2,18 @@
 
 Everything above this module sees `SensorFrame`s (tared, noisy fingertip forces and
 joint positions) and sends `HandCommand`s (servo position references); a hardware
-plant for the real AR10 fills the same frame. Sensors are read from `sensordata`
-through indices computed once at load time (reading by name costs ~20 us a step), as
-slices where the sensors are adjacent; the per-step path allocates little (see `step`).
+plant for the real AR10 fills the same frame. What only the simulator knows (object
+pose and drop, the true contact forces) is on `Ar10MujocoPlant.truth`, an
+`Ar10SimTruth`. Sensors are read from `sensordata` through indices computed once at
+load time (reading by name costs ~20 us a step), as slices where the sensors are
+adjacent; the per-step path allocates little (see `step`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
@@ -18,13 +21,9 @@ import numpy as np
 from hapticsim.assets import asset_path
 from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
-from hapticsim.systems.ar10.frames import TRIPOD_FINGERS, HandCommand, SensorFrame
+from hapticsim.plant import Plant, PlantStatus
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
-
-try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
-    from numpy._core.umath import clip as _clip
-except ImportError:  # pragma: no cover - other numpy layouts
-    _clip = np.clip
+from hapticsim.systems.ar10.frames import TRIPOD_FINGERS, HandCommand, SensorFrame
 
 #: Objects of Sec. V-A of the AR10 paper, one scene file each.
 AR10_OBJECTS: tuple[str, ...] = ("cube", "cylinder", "sphere")
@@ -36,9 +35,28 @@ AR10_JOINTS: tuple[str, ...] = (
 )
 
 
+@runtime_checkable
+class Ar10Plant(Plant[SensorFrame, HandCommand], Protocol):
+    """An AR10 plant (sim, hardware or replay): a `Plant` plus the protocol's support event.
+
+    Attributes (device constants a real hand has too):
+        joint_low, joint_high: joint ranges [rad], (n_J,), AR10_JOINTS order.
+
+    `release_object_support()` is the event of Sec. V-A of the AR10 paper after "start
+    grasp": the object's support is taken away so that the fingers alone hold it. The
+    simulation lowers the pedestal; a replay logs it; a hardware plant prompts the operator.
+    """
+
+    joint_low: np.ndarray
+    joint_high: np.ndarray
+
+    def release_object_support(self) -> None:
+        """Take the object's support away (see the class docstring)."""
+
+
 @dataclass(frozen=True)
 class GroundTruth:
-    """What the simulator knows and a real rig would not: for tests, metrics and logs."""
+    """A snapshot of what the simulator knows and a real rig would not."""
 
     contact_force_n: np.ndarray  # (3, 3) net contact force on each tip, world frame
     object_pos_m: np.ndarray  # (3,)
@@ -63,8 +81,11 @@ class Ar10MujocoPlant:
         object_name: one of AR10_OBJECTS.
         control_dt_s: control period; must be a whole multiple of the model timestep.
         sensor: fingertip force sensor model (OptoForce-like by default).
-        support_drop_m, support_lower_s: how far and how fast `lower_support` moves the
-            pedestal away so that only the fingers hold the object.
+        support_drop_m, support_lower_s: how far and how fast `release_object_support`
+            moves the pedestal away so that only the fingers hold the object.
+
+    Attributes: `joint_low`/`joint_high` (joint ranges), `ctrl_low`/`ctrl_high` (actuator
+    ranges) [rad], `control_dt_s`, and `truth` (an `Ar10SimTruth`).
     """
 
     def __init__(self, object_name: str = "sphere", control_dt_s: float = 0.02,
@@ -125,6 +146,8 @@ class Ar10MujocoPlant:
         # Last rows of the tip sites' rotation matrices, a live view (see `_weight_in_sites`).
         self._site_zrows = (self.data.site_xmat[self._site_sel, 6:9]
                             if isinstance(self._site_sel, slice) else None)
+        #: What only the simulator knows (see `Ar10SimTruth`).
+        self.truth = Ar10SimTruth(self)
         self.reset(seed=0)
 
     # -- Plant protocol -------------------------------------------------------------
@@ -135,7 +158,7 @@ class Ar10MujocoPlant:
         mujoco.mj_forward(m, d)
         self._support_home = d.mocap_pos[self._support_mocap].copy()
         self._support_t = None
-        self._drop_ref_z = None
+        self.truth.reset()
         # Gravity is read here, once per episode.
         self._gravity = m.opt.gravity.copy()
         self._gravity_z_only = bool(self._gravity[0] == 0.0 and self._gravity[1] == 0.0)
@@ -144,9 +167,16 @@ class Ar10MujocoPlant:
         self.faults: tuple[str, ...] = ()
         return self._frame(np.repeat(self._compensated()[None], 1, axis=0))
 
-    def apply(self, command: HandCommand) -> None:
-        # np.clip(ref, low, high), written straight into ctrl.
-        _clip(command.joint_ref_rad, self.ctrl_low, self.ctrl_high, out=self.data.ctrl)
+    def apply(self, command: HandCommand) -> HandCommand:
+        """Write the references into ctrl, clamped to the actuators' ctrlrange; return them.
+
+        np.maximum then np.minimum with out= compute np.clip's values (no NaN can reach
+        here: HandCommand rejects it) without np.clip's Python-level argument handling.
+        """
+        ctrl = self.data.ctrl
+        np.maximum(command.joint_ref_rad, self.ctrl_low, out=ctrl)
+        np.minimum(ctrl, self.ctrl_high, out=ctrl)
+        return HandCommand(ctrl)
 
     def step(self) -> SensorFrame:
         m, d = self.model, self.data
@@ -172,48 +202,21 @@ class Ar10MujocoPlant:
     def close(self) -> None:
         pass
 
-    # -- scene actions and ground truth --------------------------------------------------
+    def status(self) -> PlantStatus:
+        """Faults and the MuJoCo warnings (instability, contact overflow...) since reset."""
+        return PlantStatus(faults=self.faults, warnings=int(sum(w.number for w in self.data.warning)))
+
+    # -- the protocol's support event -------------------------------------------------
     @property
     def time_s(self) -> float:
         return float(self.data.time)
 
-    def lower_support(self) -> None:
+    def release_object_support(self) -> None:
         """Start moving the pedestal down so the fingers alone hold the object."""
         self._support_t = float(self.data.time)
-        self._drop_ref_z = float(self.data.xpos[self._object_body, 2])
-
-    def truth(self) -> GroundTruth:
-        d = self.data
-        pos = d.xpos[self._object_body]
-        z = float(pos[2])
-        drop = 0.0 if self._drop_ref_z is None else max(0.0, self._drop_ref_z - z)
-        return GroundTruth(contact_force_n=np.array(self._contact_forces()),
-                           object_pos_m=pos.copy(),
-                           object_quat=d.xquat[self._object_body].copy(), object_drop_m=drop)
-
-    def true_force_magnitude_n(self) -> np.ndarray:
-        """|contact force| on each tip from the contact sensors (no sensor model) [N]."""
-        f = self._contact_forces()
-        return np.sqrt(np.add.reduce(f * f, axis=1))  # what np.linalg.norm(f, axis=1) computes
-
-    def object_drop_m(self) -> float:
-        """`truth().object_drop_m` alone: how far the object sank since support removal [m]."""
-        if self._drop_ref_z is None:
-            return 0.0
-        return max(0.0, self._drop_ref_z - float(self.data.xpos[self._object_body, 2]))
-
-    def warnings(self) -> int:
-        """Total MuJoCo warnings raised since reset (instability, contact overflow...)."""
-        return int(sum(w.number for w in self.data.warning))
+        self.truth.mark_support_release()
 
     # -- internals ---------------------------------------------------------------------
-    def _contact_forces(self) -> np.ndarray:
-        """(3, 3) net contact force on each tip, world frame (may be a view of sensordata)."""
-        sel = self._contact_sel
-        if isinstance(sel, slice):
-            return self._sensordata[sel].reshape(-1, 3)
-        return self._sensordata[self._contact_index]
-
     def _gravity_in_sites(self) -> np.ndarray:
         """Each tip's weight m g in its sensor frame, R^T g m, shape (3, 3)."""
         return self._weight_in_sites(1.0)
@@ -256,3 +259,55 @@ class Ar10MujocoPlant:
         forces = self.sensors.sample(physics_forces)
         return SensorFrame(time_s=float(self.data.time), fingertip_force_n=forces,
                            joint_pos_rad=self._sensordata[self._joint_sel], faults=self.faults)
+
+
+class Ar10SimTruth:
+    """What the AR10 simulation knows and a real hand would not (the plant's `truth`).
+
+    Readings are of the plant's current state: the true contact forces on the tips (no
+    sensor model), the object's pose, and how far the object sank since the support was
+    released. For metrics labelled as truth, tests and logs; tasks never need it.
+    """
+
+    def __init__(self, plant: Ar10MujocoPlant) -> None:
+        self._data = plant.data
+        self._sensordata = plant.data.sensordata
+        self._contact_sel = plant._contact_sel
+        self._contact_index = plant._contact_index
+        self._object_body = plant._object_body
+        self._drop_ref_z: float | None = None
+
+    def reset(self) -> None:
+        self._drop_ref_z = None
+
+    def mark_support_release(self) -> None:
+        """Take the object's height now as the reference of `object_drop_m`."""
+        self._drop_ref_z = float(self._data.xpos[self._object_body, 2])
+
+    def contact_force_n(self) -> np.ndarray:
+        """(3, 3) net contact force on each tip, world frame [N] (may be a view of sensordata)."""
+        sel = self._contact_sel
+        if isinstance(sel, slice):
+            return self._sensordata[sel].reshape(-1, 3)
+        return self._sensordata[self._contact_index]
+
+    def true_force_magnitude_n(self) -> np.ndarray:
+        """|contact force| on each tip, thumb/index/middle [N]."""
+        f = self.contact_force_n()
+        return np.sqrt(np.add.reduce(f * f, axis=1))  # what np.linalg.norm(f, axis=1) computes
+
+    def object_drop_m(self) -> float:
+        """How far the object sank below its height at support release [m] (0 before)."""
+        if self._drop_ref_z is None:
+            return 0.0
+        return max(0.0, self._drop_ref_z - float(self._data.xpos[self._object_body, 2]))
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The object's position [m] (3,) and quaternion (w, x, y, z) (4,), copies."""
+        return (self._data.xpos[self._object_body].copy(), self._data.xquat[self._object_body].copy())
+
+    def snapshot(self) -> GroundTruth:
+        """All of the above at once."""
+        pos, quat = self.object_pose()
+        return GroundTruth(contact_force_n=np.array(self.contact_force_n()), object_pos_m=pos,
+                           object_quat=quat, object_drop_m=self.object_drop_m())

@@ -26,13 +26,18 @@ class Ar10Run:
         parser.add_argument("--finger-reference", default="thumb", help="thumb | share | literal")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="save force tracking and sigma_input (like Figs. 11-13)")
+        parser.add_argument("--save-stream", default=None, metavar="FILE.npz",
+                            help="save the trial's stream of frames, applied commands and loop signals "
+                                 "(replay it with bench ar10 --backend replay --recording FILE.npz)")
 
     def run(self, args: argparse.Namespace) -> int:
         case = {"object": args.object, "user": args.user, "finger_reference": args.finger_reference,
                 "targets": tuple(args.targets), "duration": args.duration}
         trial = make_trials("ar10", [args.controller], [case], [args.seed])[0]
-        result = run_ar10_trial(trial, want_signals=True)
+        result = run_ar10_trial(trial, want_signals=True, stream_out=args.save_stream)
         print(json.dumps({"trial": trial.key, **result.metrics}, indent=2))
+        if args.save_stream:
+            print(f"stream: {args.save_stream}")
         recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
         recorder.send_signals(f"ar10/{args.controller}", result.time_s, result.signals, SIGNAL_LABELS)
         recorder.close()
