@@ -52,7 +52,7 @@ def timed_trial(obj: str) -> dict[str, float]:
     sim_before_round = task.plant.time_s
     for _ in range(params.round_steps):
         task.step()
-        task.plant.true_force_magnitude_n()
+        task.plant.truth.true_force_magnitude_n()
         if task.dropped():
             break
     t3 = time.perf_counter()
@@ -61,8 +61,9 @@ def timed_trial(obj: str) -> dict[str, float]:
 
 
 def main() -> None:
-    from hapticsim.systems.ar10.task import Ar10TripodTask
     from hapticsim.systems.ar10.env import Ar10TripodEnv
+    from hapticsim.systems.ar10.frames import HandCommand
+    from hapticsim.systems.ar10.task import Ar10TripodTask
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--objects", default="sphere,cube,cylinder")
@@ -118,6 +119,14 @@ def main() -> None:
     task.reset(0)
     frame = task.last.frame
     plant = task.plant
+    command = HandCommand(plant.data.ctrl.copy())
+
+    def clamp_ufuncs(ref):
+        np.maximum(ref, plant.ctrl_low, out=plant.data.ctrl)
+        np.minimum(plant.data.ctrl, plant.ctrl_high, out=plant.data.ctrl)
+
+    def clamp_np_clip(ref):
+        np.clip(ref, plant.ctrl_low, plant.ctrl_high, out=plant.data.ctrl)
     state = np.empty(mujoco.mj_stateSize(plant.model, STATE))
     mujoco.mj_getState(plant.model, plant.data, state, STATE)
     raw = raw_step_rate(plant, state, 3000, args.repeats)
@@ -131,6 +140,9 @@ def main() -> None:
         "person.step (20 sEMG samples + pipeline)": (lambda: task.person.step(1.0, 0.9, frame.time_s), False),
         "fuzzy controller (3 fingers)": (lambda: task.controller(np.full(3, 1.0), frame.force_magnitude_n), False),
         "synergy hand law": (lambda: task.hand_law.step(0.2, np.full(3, 0.1)), False),
+        "plant.apply (clamp into ctrl, HandCommand returned)": (lambda: plant.apply(command), False),
+        "  of which np.maximum + np.minimum, out=ctrl": (lambda: clamp_ufuncs(command.joint_ref_rad), False),
+        "  np.clip(out=ctrl) instead, for comparison": (lambda: clamp_np_clip(command.joint_ref_rad), False),
         f"plant.step ({plant.substeps} substeps + sensor model)": (plant.step, True),
         "whole task.step": (task.step, False),
     }

@@ -88,9 +88,17 @@ def run_ar10_trial(trial: Trial, want_signals: bool, stream_out: str | Path | No
     from hapticsim.systems.ar10.task import Ar10TripodTask
 
     case = trial.case_dict
-    params = _task_params(case)
-    task = Ar10TripodTask(case["object"], user=case["user"], controller=trial.controller, params=params,
-                          stream_out=stream_out)
+    task = Ar10TripodTask(case["object"], user=case["user"], controller=trial.controller,
+                          params=_task_params(case), stream_out=stream_out)
+    return run_protocol(task, trial.seed, want_signals)
+
+
+def run_protocol(task, seed: int, want_signals: bool) -> TrialResult:
+    """Reset `task` (an `Ar10TripodTask` on any plant) and run one round; its metrics.
+
+    Frame-based metrics always; the truth ones only where `task.plant.truth` exists.
+    """
+    params = task.params
     truth = task.plant.truth
     n = params.round_steps
     time_s, ref, force = np.zeros(n), np.zeros(n), np.zeros((n, 3))
@@ -100,7 +108,7 @@ def run_ar10_trial(trial: Trial, want_signals: bool, stream_out: str | Path | No
     max_drop_m = 0.0
     steps = 0
     try:
-        task.reset(trial.seed)
+        task.reset(seed)
         for steps in range(1, n + 1):
             record = task.step()
             i = steps - 1

@@ -17,6 +17,12 @@ from hapticsim.plant import readonly_float_array
 #: Fingers that carry a force sensor in the AR10 tripod, in this order everywhere.
 TRIPOD_FINGERS: tuple[str, ...] = ("thumb", "index", "middle")
 
+#: Joint order of the hand (joint_pos_rad of every frame, joint_ref_rad of every command).
+AR10_JOINTS: tuple[str, ...] = (
+    "thumb_rot", "thumb_flex", "index_mcp", "index_pip", "middle_mcp",
+    "middle_pip", "ring_mcp", "ring_pip", "pinky_mcp", "pinky_pip",
+)
+
 
 @dataclass(frozen=True)
 class SensorFrame:

@@ -23,16 +23,11 @@ from hapticsim.mujoco_io import sensor_slice
 from hapticsim.errors import ConfigError
 from hapticsim.plant import Plant, PlantStatus
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
-from hapticsim.systems.ar10.frames import TRIPOD_FINGERS, HandCommand, SensorFrame
+from hapticsim.systems.ar10.frames import AR10_JOINTS, TRIPOD_FINGERS, HandCommand, SensorFrame
 
 #: Objects of Sec. V-A of the AR10 paper, one scene file each.
 AR10_OBJECTS: tuple[str, ...] = ("cube", "cylinder", "sphere")
 
-#: Joint order of the model (qpos, ctrl and joint_pos_rad of every frame).
-AR10_JOINTS: tuple[str, ...] = (
-    "thumb_rot", "thumb_flex", "index_mcp", "index_pip", "middle_mcp",
-    "middle_pip", "ring_mcp", "ring_pip", "pinky_mcp", "pinky_pip",
-)
 
 
 @runtime_checkable
@@ -171,7 +166,9 @@ class Ar10MujocoPlant:
         """Write the references into ctrl, clamped to the actuators' ctrlrange; return them.
 
         np.maximum then np.minimum with out= compute np.clip's values (no NaN can reach
-        here: HandCommand rejects it) without np.clip's Python-level argument handling.
+        here: HandCommand rejects it) without np.clip's Python-level argument handling:
+        3.5 us against np.clip's 5.3 us (benchmarks/ar10_speed.py); the whole apply,
+        with the returned HandCommand, is about 1 % of a control period.
         """
         ctrl = self.data.ctrl
         np.maximum(command.joint_ref_rad, self.ctrl_low, out=ctrl)

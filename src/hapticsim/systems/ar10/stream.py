@@ -17,8 +17,7 @@ import numpy as np
 
 from hapticsim.errors import ConfigError
 from hapticsim.replay import RecordedStream, ReplayPlant, StreamWriter, read_stream
-from hapticsim.systems.ar10.frames import HandCommand, SensorFrame
-from hapticsim.systems.ar10.plant import AR10_JOINTS
+from hapticsim.systems.ar10.frames import AR10_JOINTS, HandCommand, SensorFrame
 
 #: Loop signals of one AR10 control tick and their units.
 AR10_SIGNAL_UNITS: dict[str, str] = {
@@ -80,7 +79,7 @@ def task_provenance(object_name: str, user: str, controller: str, seed: int | No
 
 
 class Ar10ReplayPlant(ReplayPlant[SensorFrame, HandCommand]):
-    """An `Ar10Plant` that replays a recorded AR10 stream (no MuJoCo).
+    """An `Ar10Plant` that replays a recorded AR10 stream (this module imports no MuJoCo).
 
     `apply` clamps to the recorded actuator ranges as the hand did, so the commands it
     returns compare with the recorded applied ones; `release_object_support` is logged

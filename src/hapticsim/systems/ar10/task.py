@@ -178,6 +178,7 @@ class Ar10TripodTask:
         self.stream_out = stream_out
         self.keep_stream = keep_stream
         self.stream: StreamWriter | None = None
+        self.finished_stream: StreamWriter | None = None
         self.seed: int | None = None
         self.support_released = False
         self.grasp_lost = False
@@ -281,10 +282,12 @@ class Ar10TripodTask:
 
     def close_stream(self, complete: bool = True) -> StreamWriter | None:
         """Write the episode's stream, if one is recorded (called by reset and at the
-        caller's end; `complete=False` marks an interrupted run); return its writer."""
+        caller's end; `complete=False` marks an interrupted run); return its writer,
+        which stays readable as `finished_stream` until the next episode's ends."""
         stream, self.stream = self.stream, None
         if stream is not None:
             stream.close(complete=complete)
+            self.finished_stream = stream
         return stream
 
     def _watch_grasp(self, frame: SensorFrame) -> None:
