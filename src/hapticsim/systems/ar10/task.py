@@ -90,7 +90,7 @@ class Ar10TaskParams:
             plus tare bias (about 0.03 N summed, `ForceSensorParams`); a held object
             never came below 0.67 N over full rounds of every default grid kind. The
             0.1 s hold rides out single-sample dips; a falling object loses all tip
-            contact, so detection follows the truth's 2 cm drop within about 0.1 s
+            contact, so detection follows the truth's 2 cm drop by 0.04-0.14 s
             (tests/test_ar10_grasp_loss.py).
     """
 
