@@ -15,7 +15,6 @@ from hapticsim.plant import Plant
 from hapticsim.replay import read_stream
 from hapticsim.systems.ar10.bench import run_ar10_trial, run_protocol
 from hapticsim.systems.ar10.plant import Ar10Plant
-from hapticsim.systems.ar10.stream import Ar10ReplayPlant
 from hapticsim.systems.ar10.task import Ar10TripodTask
 
 CASE = {"object": "cube", "user": "typical", "finger_reference": "thumb", "targets": (0.8, 1.0, 1.2),

@@ -29,6 +29,12 @@ from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials
 from hapticsim.errors import ConfigError
+from hapticsim.replay import ReplayEnded, read_stream
+
+# The task, the MuJoCo plant, the controllers and the person are imported inside the
+# functions that use them (a measured start-up cost): `hapticsim` builds every system's
+# bench parser at start-up, and importing them costs about 1.8 s more there
+# (python -X importtime: 2.2 s for systems.ar10.task against 0.4 s for this module).
 
 #: Table II of the AR10 paper: RMSE of force tracking [N] per controller.
 PAPER_TABLE_II_RMSE_N = {"heuristic": 0.0525, "fuzzy": 0.040, "nn": 0.025}
@@ -198,8 +204,6 @@ def run_ar10_replay_trial(trial: Trial, want_signals: bool, stream_out: str | Pa
     recording cannot react); metrics compare its commands with the recorded ones
     (`command_differences`). With `stream_out` the replayed stream is written there.
     """
-    from hapticsim.replay import ReplayEnded
-
     task = replay_trial_task(trial.case_dict["recording"], trial.controller)
     task.stream_out = stream_out
     plant = task.plant
@@ -315,7 +319,7 @@ class Ar10Bench:
             return [str(plot_replay(args))]
         from concurrent.futures import ProcessPoolExecutor
 
-        from hapticsim.bench.figures import plot_tracking
+        from hapticsim.bench.figures import plot_tracking  # matplotlib: only with --figure
 
         trials, _ = self.build(args)
         first = trials[0].case
@@ -351,7 +355,7 @@ def run_replay_trial_saving_stream(trial: Trial, want_signals: bool, stream_dir:
 
 def plot_replay(args: argparse.Namespace) -> Path:
     """Each controller's gains over the recorded trial beside the recorded gains."""
-    from hapticsim.bench.figures import _pyplot
+    from hapticsim.bench.figures import _pyplot  # matplotlib: only with --figure
 
     plt = _pyplot()
     trials, _ = Ar10Bench()._build_replay(args)
@@ -377,8 +381,6 @@ def plot_replay(args: argparse.Namespace) -> Path:
 
 def summarize_replay(records: list[dict], recording: str) -> str:
     """Each controller's commands beside the recorded ones (from `command_differences`)."""
-    from hapticsim.replay import read_stream
-
     recorded_by = (read_stream(recording).meta.get("provenance") or {}).get("controller", "?")
     rows = []
     for record in records:
