@@ -201,8 +201,11 @@ def run_ar10_replay_trial(trial: Trial, want_signals: bool, stream_out: str | Pa
     """Replay the recording of `trial.case["recording"]` to `trial.controller`, open loop.
 
     The recorded frames and the recorded person's sigma_input drive the controller (a
-    recording cannot react); metrics compare its commands with the recorded ones
-    (`command_differences`). With `stream_out` the replayed stream is written there.
+    recording cannot react); an autonomous controller (one that drives sigma itself,
+    e.g. "pid") computes its own sigma_input, compared as `sigma_rms_diff`. Metrics
+    compare its commands with the recorded ones (`command_differences`) over every
+    recorded tick (grasp phase, settle and round). With `stream_out` the replayed
+    stream is written there.
     """
     task = replay_trial_task(trial.case_dict["recording"], trial.controller)
     task.stream_out = stream_out
