@@ -311,7 +311,9 @@ class Ar10Bench:
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
         if getattr(args, "backend", "sim") == "replay":
-            return summarize_replay(records, args.recording)
+            order = {c: k for k, c in enumerate(args.controllers)}
+            return summarize_replay(sorted(records, key=lambda r: order.get(r["controller"], len(order))),
+                                    args.recording)
         return summarize_ar10(records)
 
     def figures(self, args: argparse.Namespace) -> list[str]:
