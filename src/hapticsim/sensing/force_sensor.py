@@ -17,11 +17,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-try:  # the ufunc np.clip calls, without np.clip's Python-level argument handling
-    from numpy._core.umath import clip as _clip
-except ImportError:  # pragma: no cover - other numpy layouts
-    _clip = np.clip
-
 #: Low-pass cut-offs the OptoForce DAQ offers [Hz]; None is "no filter".
 DAQ_FILTER_HZ = (None, 500.0, 150.0, 50.0, 15.0, 5.0, 1.5)
 #: Sampling rates the OptoForce DAQ offers [Hz].
@@ -186,6 +181,9 @@ class ForceSensorArray:
         counts = state / self._count_n
         np.rint(counts, out=counts)
         counts *= self._count_n
-        _clip(counts, -self._range_n, self._range_n, out=counts)  # np.clip, in place
+        # Saturation at +-range, in place; np.minimum/np.maximum give np.clip's result
+        # with public API and without np.clip's Python-level argument handling.
+        np.minimum(counts, self._range_n, out=counts)
+        np.maximum(counts, -self._range_n, out=counts)
         self.last_n = counts.reshape(self._shape)
         return self.last_n
