@@ -1,9 +1,21 @@
-"""Small MuJoCo helpers every plant and env shares: named sensor lookup, offscreen camera."""
+"""Small MuJoCo helpers every plant and env shares: named sensor lookup, the control
+period's physics steps, offscreen camera."""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+
+from hapticsim.errors import ConfigError
+
+
+def substeps_per_period(model: mujoco.MjModel, control_dt_s: float) -> int:
+    """Physics steps in one control period; ConfigError unless it is a whole multiple >= 1."""
+    substeps = control_dt_s / model.opt.timestep
+    if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
+        raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
+                          f"model timestep {model.opt.timestep}")
+    return int(round(substeps))
 
 
 def sensor_slice(model: mujoco.MjModel, name: str) -> slice:

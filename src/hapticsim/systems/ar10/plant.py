@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from hapticsim.assets import asset_path
-from hapticsim.mujoco_io import sensor_slice
+from hapticsim.mujoco_io import sensor_slice, substeps_per_period
 from hapticsim.errors import ConfigError
 from hapticsim.plant import Plant, PlantStatus
 from hapticsim.sensing.force_sensor import ForceSensorArray, ForceSensorParams
@@ -92,11 +92,8 @@ class Ar10MujocoPlant:
         self.model = mujoco.MjModel.from_xml_path(str(asset_path("ar10_mjcf", f"scene_{object_name}.xml")))
         self.data = mujoco.MjData(self.model)
         m = self.model
-        substeps = control_dt_s / m.opt.timestep
-        if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
-            raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
-                              f"model timestep {m.opt.timestep}")
-        self.substeps = int(round(substeps))
+        substeps = substeps_per_period(m, control_dt_s)
+        self.substeps = substeps
         self.control_dt_s = control_dt_s
         self.sensor_params = sensor or ForceSensorParams()
 

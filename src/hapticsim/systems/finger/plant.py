@@ -59,7 +59,7 @@ import numpy as np
 
 from hapticsim.assets import asset_path
 from hapticsim.errors import ConfigError
-from hapticsim.mujoco_io import OffscreenCamera, sensor_slice
+from hapticsim.mujoco_io import OffscreenCamera, sensor_slice, substeps_per_period
 from hapticsim.plant import PlantStatus
 from hapticsim.systems.finger.frames import KEYFRAMES, FingerCommand, FingerFrame, FingerStart
 from hapticsim.systems.finger.truth import TipContact, TipContactProbe
@@ -212,11 +212,8 @@ class FingerMujocoPlant:
         self.model = mujoco.MjModel.from_xml_path(str(path))
         self.data = mujoco.MjData(self.model)
         m = self.model
-        substeps = control_dt_s / m.opt.timestep
-        if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
-            raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
-                              f"model timestep {m.opt.timestep}")
-        self.substeps = int(round(substeps))
+        substeps = substeps_per_period(m, control_dt_s)
+        self.substeps = substeps
         self.control_dt_s = float(control_dt_s)
         self._force_sel = sensor_slice(m, "finger_tip_force")
         self._torque_sel = sensor_slice(m, "finger_tip_torque")

@@ -30,7 +30,7 @@ import numpy as np
 
 from hapticsim.assets import asset_path
 from hapticsim.errors import ConfigError
-from hapticsim.mujoco_io import sensor_slice
+from hapticsim.mujoco_io import sensor_slice, substeps_per_period
 from hapticsim.plant import PlantStatus
 from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand, GloveFrame, HandTorqueSource
 
@@ -88,16 +88,13 @@ class GloveMujocoPlant:
         if not self.sea_connected:  # eq_active0 is what every reset restores
             m.eq_active0[[m.equality(f"{d}_sea_link").id for d in GLOVE_DIGITS]] = 0
         self.data = mujoco.MjData(m)
-        substeps = control_dt_s / m.opt.timestep
-        if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
-            raise ConfigError(f"control_dt_s={control_dt_s} is not a whole multiple of the "
-                              f"model timestep {m.opt.timestep}")
+        substeps = substeps_per_period(m, control_dt_s)
         if not (pot_rate_hz > 0 and pot_noise_deg >= 0):
             raise ConfigError("pot_rate_hz must be > 0 and pot_noise_deg >= 0")
         if hand is not None and not isinstance(hand, HandTorqueSource):
             raise ConfigError(f"hand must have torque(time_s, mcp_rad, mcp_vel_rad_s), got {type(hand).__name__}")
         self.hand = hand
-        self.substeps = int(round(substeps))
+        self.substeps = substeps
         self.control_dt_s = float(control_dt_s)
         self.pot_period_s = 1.0 / float(pot_rate_hz)
         self.pot_noise_rad = math.radians(pot_noise_deg)
