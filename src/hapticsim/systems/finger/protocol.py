@@ -17,12 +17,18 @@ each exploration (`adapt_params`). Platform-b turned the finger 0/30/60 deg with
 explore other areas of the object; our finger is planar and fixed, so each "angle" is a
 different area of the object along the sliding direction (`AREA_X_MM`, plus the env's
 random -5..5 mm start), an analogue we chose, not the paper's motion.
+
+With `stream_out`, an exploration's stream (every tick from reset, `systems.finger.stream`)
+is written there; a session writes exploration j (1-based) to `session_stream_path`.
+Saving streams changes no metric.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -38,6 +44,7 @@ from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
 from hapticsim.controllers.pid import PidGains
 from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.plant import FingerMujocoPlant
+from hapticsim.systems.finger.stream import FingerReplayPlant
 from hapticsim.systems.finger.task import ExplorationTask, ExplorationTaskParams
 
 __all__ = [
@@ -47,6 +54,8 @@ __all__ = [
     "ExplorationRun",
     "explore",
     "adaptive_session",
+    "exploration_provenance",
+    "session_stream_path",
 ]
 
 #: Sec. 4.2: S_v drawn for each exploration from these [mm].
@@ -144,15 +153,42 @@ def make_controller(setup: ExplorationSetup, task: ExplorationTask, fuzzy_params
     return ExplorationController(task.controller_params, law, steps_src)
 
 
+def exploration_provenance(setup: ExplorationSetup, seed: int, controller: ExplorationController,
+                           backend: str, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """What a finger stream's ``provenance`` holds: the setup, the seed and the effective
+    force law (its text, the FIS parameters or the PID gains it ran with), enough to run
+    the same controller again on the recorded frames."""
+    law = controller.force_law
+    provenance: dict[str, Any] = {"backend": backend, "seed": seed, "setup": asdict(setup),
+                                  "law": law.name, "fuzzy_params": None, "pid_gains": None}
+    if isinstance(law, FuzzyForceLaw):
+        provenance["fuzzy_params"] = law.params.to_dict()
+    elif isinstance(law, PidForceLaw):
+        g = law.gains
+        provenance["law"] = f"pid:{g.kp:g}/{g.ki:g}/{g.kd:g}"
+        provenance["pid_gains"] = [g.kp, g.ki, g.kd]
+    provenance.update(extra or {})
+    return provenance
+
+
+def _backend(task: ExplorationTask) -> str:
+    if isinstance(task.plant, FingerMujocoPlant):
+        return "sim"
+    return "replay" if isinstance(task.plant, FingerReplayPlant) else type(task.plant).__name__
+
+
 def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | None = None,
             pid_gains: PidGains | None = None, want_signals: bool = False,
-            task: ExplorationTask | None = None) -> ExplorationRun:
+            task: ExplorationTask | None = None, stream_out: str | Path | None = None,
+            provenance: Mapping[str, Any] | None = None) -> ExplorationRun:
     """One exploration of Algorithm 2 (see the module docstring); `task` may be reused.
 
     The stored force and velocity vectors are the env's float32 observation values
     (`ContactState.observation`), as the paper's software stored its DAQ readings.
     Signals from the plant's sim truth (true_force_n, pose/object) are left out when the
-    plant has none.
+    plant has none. With `stream_out` the exploration's stream is written there
+    (`provenance`: extra entries for its metadata, e.g. the bench trial); an interrupted
+    exploration leaves the ticks it finished, marked incomplete.
     """
     own_task = task is None
     if own_task:
@@ -160,9 +196,26 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     elif (getattr(task.plant, "object_name", setup.object), task.params.target_force_n) != (
             setup.object, setup.target_force_n):  # a plant other than the sim may not name its object
         raise ValueError("the task passed to explore() was made for another object or target")
-    dt = task.dt_s
     controller = make_controller(setup, task, fuzzy_params, pid_gains)
     truth = task.plant.truth
+    task.stream_out = stream_out
+    if stream_out is not None or task.keep_stream:
+        task.provenance = exploration_provenance(setup, seed, controller, _backend(task), provenance)
+    try:
+        run = _explore(setup, seed, task, controller, truth, want_signals)
+    except BaseException:
+        task.close_stream(complete=False)  # what finished is kept, marked incomplete
+        raise
+    finally:
+        if own_task:
+            task.plant.close()
+    task.close_stream()
+    return run
+
+
+def _explore(setup: ExplorationSetup, seed: int, task: ExplorationTask, controller: ExplorationController,
+             truth: Any, want_signals: bool) -> ExplorationRun:
+    dt = task.dt_s
     state, _ = task.reset(seed, setup.area_x_mm)
     controller.reset()
     n = setup.max_steps
@@ -200,8 +253,6 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
             break
     x1 = float(state.position_mm[0])
     warnings = task.plant.status().warnings
-    if own_task:
-        task.plant.close()
     sl = slice(0, steps)
     m = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=setup.smooth_window)
     raw = exploration_metrics(force[sl], setup.target_force_n, velocity[sl], smooth_window=1)
@@ -223,14 +274,22 @@ def explore(setup: ExplorationSetup, seed: int, fuzzy_params: MamdaniParams | No
     return ExplorationRun(metrics, time_s[sl], signals)
 
 
+def session_stream_path(path: str | Path, j: int) -> Path:
+    """Where a session's exploration `j` (1-based) writes its stream: ``<stem>_exploration<j>.npz``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}_exploration{j}{path.suffix or '.npz'}")
+
+
 def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, explorations: int = 9,
-                     fuzzy_params: MamdaniParams | None = None, want_signals: bool = False):
+                     fuzzy_params: MamdaniParams | None = None, want_signals: bool = False,
+                     stream_out: str | Path | None = None, provenance: Mapping[str, Any] | None = None):
     """Sec. 4.2's 9 explorations with Algorithm 3 between them (adapt=False: fixed FIS).
 
     Returns (runs, params_used): the ExplorationRun of each exploration and the
     MamdaniParams each one ran with. Algorithm 3 adapts only after a valid exploration
     (`MIN_STABLE_S`). Exploration j uses area AREA_X_MM[j // 3] and S_v
-    drawn from SESSION_STEPS_MM by an rng seeded with `seed`.
+    drawn from SESSION_STEPS_MM by an rng seeded with `seed`. With `stream_out`,
+    exploration j's stream goes to `session_stream_path(stream_out, j)`.
     """
     if setup.force_law != "fuzzy":
         raise ConfigError("Algorithm 3 adapts the fuzzy controller; use force_law='fuzzy'")
@@ -243,7 +302,10 @@ def adaptive_session(setup: ExplorationSetup, seed: int, adapt: bool = True, exp
             per_area = max(1, explorations // len(AREA_X_MM))
             area = AREA_X_MM[min(j // per_area, len(AREA_X_MM) - 1)]
             this = replace(setup, step_mm=float(rng.choice(SESSION_STEPS_MM)), area_x_mm=area)
-            run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, task=task)
+            path = None if stream_out is None else session_stream_path(stream_out, j + 1)
+            extra = {**(provenance or {}), "exploration": j + 1, "explorations": explorations, "adaptive": adapt}
+            run = explore(this, int(rng.integers(2**31)), fuzzy_params=params, want_signals=want_signals, task=task,
+                          stream_out=path, provenance=extra)
             runs.append(run)
             used.append(params)
             if adapt and run.metrics["valid"]:

@@ -9,15 +9,19 @@ FingerExplore-v0, the bench and `hapticsim run finger` all run:
   kinematics, Algorithm 2 line 8 -> `FingerCommand` -> `plant.apply` -> `plant.step`).
 
 The task reads frames and what `apply` returned, never the simulator, so it runs on any
-`FingerPlant`. While out of contact the last contact point and normal angle are kept
-(F_N = F_T = 0), so K > 0 returns the finger to the surface.
+`FingerPlant` (a replayed recording too: `stream.FingerReplayPlant`). While out of contact
+the last contact point and normal angle are kept (F_N = F_T = 0), so K > 0 returns the
+finger to the surface. With `stream_out` (or `keep_stream`) set, each exploration's stream
+of (frame, applied command, loop signals) from reset, the approach included, is recorded
+(`systems.finger.stream`, `hapticsim.replay`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Protocol
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -25,9 +29,11 @@ from hapticsim.controllers.exploration import (NORMAL_ANGLE_METHODS, ContactRead
                                                ExplorationParams, contact_detected, normal_angle_rad)
 from hapticsim.errors import ConfigError
 from hapticsim.plant import Plant
+from hapticsim.replay import StreamWriter
 from hapticsim.sensing.finger_kinematics import FingerGeometry, forward_kinematics, inverse_kinematics
 from hapticsim.sensing.ics import IntrinsicContactSensor
 from hapticsim.systems.finger.frames import FingerCommand, FingerFrame, FingerStart
+from hapticsim.systems.finger.stream import approach_signals, finger_stream_writer
 
 __all__ = ["MAX_TARGET_FORCE_N", "K_MAX", "STEP_RANGE_MM", "OBS_LOW", "OBS_HIGH", "FingerPlant",
            "ExplorationTaskParams", "ContactState", "Tick", "ExplorationTask"]
@@ -158,10 +164,23 @@ class ExplorationTask:
     Args:
         plant: the finger (sim, hardware or replay).
         params: the task's settings.
+        stream_out: write each exploration's stream to this .npz (may be changed between
+            explorations; `close_stream` writes it).
+        keep_stream: record each exploration's stream in memory (`finished_stream`) even
+            without `stream_out` (a replay compares it with its recording).
+
+    `provenance` (a JSON-serialisable dict) is stored in the next stream's metadata: the
+    caller says there what protocol runs (`protocol.explore` does).
     """
 
-    def __init__(self, plant: FingerPlant, params: ExplorationTaskParams | None = None) -> None:
+    def __init__(self, plant: FingerPlant, params: ExplorationTaskParams | None = None,
+                 stream_out: str | Path | None = None, keep_stream: bool = False) -> None:
         self.plant = plant
+        self.stream_out = stream_out
+        self.keep_stream = keep_stream
+        self.provenance: dict[str, Any] = {}
+        self.stream: StreamWriter | None = None
+        self.finished_stream: StreamWriter | None = None
         self.params = params or ExplorationTaskParams()
         self.dt_s = float(plant.control_dt_s)
         self.geometry = FingerGeometry()
@@ -186,7 +205,11 @@ class ExplorationTask:
         set_start = getattr(self.plant, "set_start", None)  # only a simulated stage can be moved
         if set_start is not None:
             set_start(FingerStart("hover", offset))
+        self.close_stream()
         frame = self.plant.reset(seed=int(rng.integers(2**31)))
+        if self.stream_out is not None or self.keep_stream:
+            self.stream = finger_stream_writer(self.stream_out, self.plant, self.provenance)
+            self.stream.start(frame)
         self.ics.reset()
         self._previous: ContactState | None = None
         ref = self.plant.command.joint_ref_rad.copy()
@@ -197,6 +220,8 @@ class ExplorationTask:
             applied = self.plant.apply(FingerCommand(ref))
             frame = self.plant.step()
             approach += 1
+            if self.stream is not None:
+                self.stream.tick(applied, frame, **approach_signals(self.params.target_force_n))
         self.applied = applied
         state = self.sense(frame)
         self.state = self._previous = replace(state, no_contact_s=0.0)  # the approach's time does not count
@@ -242,10 +267,27 @@ class ExplorationTask:
         except ValueError:  # out of reach: hold the references, the episode ends
             left, target = True, self.applied
         self.applied = self.plant.apply(target)
-        self.state = self._previous = self.sense(self.plant.step())
+        frame = self.plant.step()
+        if self.stream is not None:
+            self.stream.tick(self.applied, frame, exploring=1.0, target_force_n=self.params.target_force_n,
+                             in_contact=float(state.in_contact), normal_force_n=state.normal_force_n,
+                             tangential_force_n=state.tangential_force_n, contact_tip_mm=state.contact_tip_mm,
+                             contact_position_mm=state.position_mm, normal_angle_rad=state.normal_angle_rad,
+                             k=command.k, step_mm=command.step_mm, alpha_rad=command.alpha_rad,
+                             next_position_mm=command.next_position_mm)
+        self.state = self._previous = self.sense(frame)
         x = float(self.state.position_mm[0])
         lo, hi = self.params.workspace_x_mm
         left = left or not (lo <= x <= hi)
         lost = self.state.no_contact_s > self.params.max_no_contact_s
         return Tick(self.state, self.applied, left, lost)
 
+    def close_stream(self, complete: bool = True) -> StreamWriter | None:
+        """Write the exploration's stream, if one is recorded (called by `reset` and at
+        the caller's end; `complete=False` marks an interrupted run); return its writer,
+        readable as `finished_stream` until the next exploration's is closed."""
+        stream, self.stream = self.stream, None
+        if stream is not None:
+            stream.close(complete=complete)
+            self.finished_stream = stream
+        return stream
