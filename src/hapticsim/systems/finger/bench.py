@@ -24,12 +24,21 @@ per-period lengths L of Algorithm 2 (line 11), i.e. the mean per-period velocity
 is that of the per-period velocity after Algorithm 2's smoothing. Beside it, the path
 speed: the contact point's path sampled every 0.1 s, which leaves out the ICS's
 period-to-period contact-point jitter that the per-period sum counts as distance.
+
+Streams: ``--save-streams DIR`` writes every exploration's stream (`systems.finger.stream`)
+to DIR, named from the trial key (`stream_file_name`; a session's exploration j adds
+``_exploration<j>``); fidelity trials have no plant or controller and write none.
+``--backend replay --recording FILE.npz --laws ...`` evaluates force laws open loop on a
+recorded exploration (`systems.finger.replay_bench`).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import hashlib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +52,8 @@ from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
 from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
+from hapticsim.systems.finger.replay_bench import (DEFAULT_REPLAY_LAWS, replay_trials, run_finger_replay_trial,
+                                                   summarize_replay)
 from hapticsim.systems.finger.task import MAX_TARGET_FORCE_N
 from hapticsim.systems.finger.specs import (ForceLawSpec, FuzzySession, NoController, VelocityMode,
                                             parse_controller, parse_force_law)
@@ -151,11 +162,20 @@ def _fidelity_trial(case: dict) -> TrialResult:
     return TrialResult(metrics)
 
 
-def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
+def stream_file_name(trial: Trial) -> str:
+    """The trial's stream file name: its key made file-name safe, plus 8 hex digits of the
+    key's SHA-1 (so two keys never share a file), ``.npz``."""
+    key = trial.key
+    safe = re.sub(r"[^A-Za-z0-9_.=-]+", "-", key.removeprefix(f"{trial.system}|")).replace("=", "")
+    return f"{safe.strip('-')}_{hashlib.sha1(key.encode()).hexdigest()[:8]}.npz"
+
+
+def run_finger_trial(trial: Trial, want_signals: bool, stream_dir: str | None = None) -> TrialResult:
     """Run one trial of a part of the bench (see the module docstring).
 
     The controller text is parsed once into its spec (`specs.parse_controller`) and the
-    trial dispatches on the spec's type; the case's part must match it.
+    trial dispatches on the spec's type; the case's part must match it. With
+    `stream_dir` each exploration's stream goes there (`stream_file_name`).
     """
     case = trial.case_dict
     spec = parse_controller(trial.controller)
@@ -166,11 +186,14 @@ def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
     variant = {k: case[k] for k in ("alpha_k", "normal_angle") if k in case}
     if isinstance(spec, NoController):
         return _fidelity_trial(case)
+    stream_out = None if stream_dir is None else Path(stream_dir) / stream_file_name(trial)
+    provenance = {"trial": trial.key, "controller": trial.controller}
     if isinstance(spec, FuzzySession):
         setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
                                  max_steps=case["max_steps"], **variant)
         runs, used = adaptive_session(setup, trial.seed, adapt=spec.adaptive,
-                                      explorations=case["explorations"], want_signals=want_signals)
+                                      explorations=case["explorations"], want_signals=want_signals,
+                                      stream_out=stream_out, provenance=provenance)
         return _session_result(runs, used, want_signals)
     pid = None
     if isinstance(spec, ForceLawSpec):
@@ -184,7 +207,8 @@ def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
         setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
                                  step_mm=case["value"], max_steps=case["max_steps"], **variant)
     table6 = isinstance(spec, VelocityMode)
-    run = explore(setup, trial.seed, pid_gains=pid, want_signals=want_signals or table6)
+    run = explore(setup, trial.seed, pid_gains=pid, want_signals=want_signals or table6, stream_out=stream_out,
+                  provenance=provenance)
     metrics = dict(run.metrics)
     if table6:
         metrics["path_velocity_mm_s"] = path_velocity_mm_s(run.signals["contact_position_mm"],
@@ -230,6 +254,17 @@ class FingerBench:
                             help="theta_c of Table 2: radial (the paper's) or surface (the tip's true normal)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="also plot the Fig. 5 comparison and the sliding-fidelity traces")
+        parser.add_argument("--backend", choices=("sim", "replay"), default="sim",
+                            help="sim (default) or replay: evaluate --laws open loop on the recorded "
+                                 "exploration --recording (object, F_d and S_v source come from it)")
+        parser.add_argument("--recording", default=None, metavar="FILE.npz",
+                            help="stream file to replay (from --save-streams or run finger --save-stream)")
+        parser.add_argument("--laws", type=csv_list(str), default=None,
+                            help="force laws to replay: fuzzy, pid, pid:kp/ki/kd "
+                                 f"(default: {','.join(DEFAULT_REPLAY_LAWS)}; --backend replay only)")
+        parser.add_argument("--save-streams", default=None, metavar="DIR",
+                            help="write every exploration's stream of frames, applied commands and loop "
+                                 "signals to DIR (one .npz per exploration; see hapticsim.replay)")
         parser.set_defaults(seeds=1)
 
     def _validate(self, args: argparse.Namespace) -> None:
@@ -265,6 +300,26 @@ class FingerBench:
             raise ConfigError(f"--fig5-seeds must be within 1..20, got {args.fig5_seeds}")
 
     def build(self, args: argparse.Namespace):
+        stream_dir = getattr(args, "save_streams", None)
+        if stream_dir is not None:
+            Path(stream_dir).mkdir(parents=True, exist_ok=True)
+        if getattr(args, "backend", "sim") == "replay":
+            if args.figure:
+                raise ConfigError("--figure draws the sim parts; with --backend replay use --rerun for the signals")
+            trials = replay_trials(args.recording, list(args.laws or DEFAULT_REPLAY_LAWS))
+            if stream_dir is None:
+                return trials, run_finger_replay_trial
+            return trials, functools.partial(run_replay_trial_saving_stream, stream_dir=str(stream_dir))
+        if getattr(args, "recording", None):
+            raise ConfigError("--recording needs --backend replay")
+        if getattr(args, "laws", None):
+            raise ConfigError("--laws needs --backend replay (the sim parts name their own laws)")
+        trials, trial_fn = self._build_sim(args)
+        if stream_dir is None:
+            return trials, trial_fn
+        return trials, functools.partial(run_finger_trial, stream_dir=str(stream_dir))
+
+    def _build_sim(self, args: argparse.Namespace):
         self._validate(args)
         seeds = range(args.seeds)
         stage = args.stage
@@ -304,12 +359,24 @@ class FingerBench:
         return trials, run_finger_trial
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
+        if getattr(args, "backend", "sim") == "replay":
+            order = {law: k for k, law in enumerate(args.laws or DEFAULT_REPLAY_LAWS)}
+            return summarize_replay(sorted(records, key=lambda r: order.get(r["controller"], len(order))),
+                                    args.recording)
         return summarize_finger(records)
 
     def figures(self, args: argparse.Namespace) -> list[str]:
         if not args.figure:
             return []
+        if getattr(args, "backend", "sim") == "replay":
+            return []
         return [str(plot_finger_figure(args))]
+
+
+def run_replay_trial_saving_stream(trial: Trial, want_signals: bool, stream_dir: str) -> TrialResult:
+    """`run_finger_replay_trial` writing the replayed stream to `stream_dir`."""
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "-", f"replay_{trial.controller}_{Path(trial.case_dict['recording']).stem}")
+    return run_finger_replay_trial(trial, want_signals, Path(stream_dir) / f"{name}.npz")
 
 
 # ----- summaries ---------------------------------------------------------------------------------

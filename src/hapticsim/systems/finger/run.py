@@ -3,7 +3,8 @@
 The metrics are Algorithm 2's (mean, SD and MSE of the normal force with the rising
 period left out, mean and SD of the exploration velocity; `protocol.explore`) plus the
 path speed of Sec. 4.5 (`bench.path_velocity_mm_s`). `--figure` draws the normal force
-against F_d and the contact point's trajectory in {O}; `--rerun` records every signal.
+against F_d and the contact point's trajectory in {O}; `--rerun` records every signal;
+`--save-stream` writes the exploration's stream (`systems.finger.stream`).
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ class FingerRun:
                             help="FIS output scale alpha_k of Sec. 4.2 (default: 1)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="save the normal force against F_d and the contact trajectory")
+        parser.add_argument("--save-stream", default=None, metavar="FILE.npz",
+                            help="save the exploration's stream of frames, applied commands and loop signals "
+                                 "(replay it with bench finger --backend replay --recording FILE.npz)")
 
     def setup(self, args: argparse.Namespace) -> ExplorationSetup:
         """The exploration the arguments ask for; ConfigError naming what is valid."""
@@ -70,7 +74,8 @@ class FingerRun:
 
     def run(self, args: argparse.Namespace) -> int:
         setup = self.setup(args)
-        run = explore(setup, args.seed, pid_gains=self.law.gains, want_signals=True)
+        run = explore(setup, args.seed, pid_gains=self.law.gains, want_signals=True, stream_out=args.save_stream,
+                      provenance={"controller": str(self.law)})
         speed = f"v_d {setup.target_velocity_mm_per_s:g} mm/s" if setup.target_velocity_mm_per_s is not None \
             else f"S_v {setup.step_mm:g} mm"
         title = f"{self.law}, {speed}, {setup.object} at {setup.target_force_n:g} N, {setup.stage}, seed {args.seed}"
@@ -78,6 +83,8 @@ class FingerRun:
                    "path_velocity_mm_s": path_velocity_mm_s(run.signals["contact_position_mm"],
                                                             run.metrics["duration_s"])}
         print(json.dumps(metrics, indent=2))
+        if args.save_stream:
+            print(f"stream: {args.save_stream}")
         recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
         recorder.send_signals(f"finger/{self.law}", run.time_s, run.signals, SIGNAL_LABELS)
         recorder.close()
