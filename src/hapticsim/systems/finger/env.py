@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,10 @@ from gymnasium import spaces
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS, ExplorationController
 from hapticsim.errors import ConfigError
 from hapticsim.recording import EpisodeRecording
+from hapticsim.replay import END_OF_RECORDING, ReplayEnded
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES, FingerMujocoPlant, JointServoParams
+from hapticsim.systems.finger.protocol import ExplorationSetup
+from hapticsim.systems.finger.stream import FingerReplayPlant
 from hapticsim.systems.finger.task import (K_MAX, MAX_TARGET_FORCE_N, OBS_HIGH, OBS_LOW, STEP_RANGE_MM,
                                            ContactState, ExplorationTask, ExplorationTaskParams)
 
@@ -21,6 +25,7 @@ __all__ = ["FingerExploreEnv", "MAX_TARGET_FORCE_N", "K_MAX", "STEP_RANGE_MM", "
 
 #: Column names of the vector signals an env recording holds.
 RECORDING_LABELS = {"contact_position_mm": ("x_O", "y_O")}
+BACKENDS = ("sim", "replay")
 
 
 class FingerExploreEnv(gym.Env):
@@ -89,7 +94,8 @@ class FingerExploreEnv(gym.Env):
     or outside the joint ranges (Algorithm 2 line 5), the contact point leaves
     x in `workspace_x_mm` (default 30..100 mm in {O}), or contact is lost for longer than
     `max_no_contact_s` (default 1 s). Truncated after `max_steps` periods (the fixed
-    exploration length, default 1000 = 10 s).
+    exploration length, default 1000 = 10 s), or, on the replay backend, when the
+    recording ends.
 
     ## Info
     time_s [s]; in_contact (ICS found a contact this period); normal_force_n and
@@ -114,9 +120,19 @@ class FingerExploreEnv(gym.Env):
     `finger/episode_<k>/` with normal_force_n, target_force_n, k, step_mm and
     contact_position_mm (x_O, y_O) on the `time` timeline, when the next episode starts
     or the env closes).
+    backend: "sim" (MuJoCo) or "replay": the recorded frames of `stream` (an .npz of a
+    finger run's stream, `systems.finger.stream`) are played back open loop, the
+    recorded approach included; the agent's K and S_v go through Table 2 and the inverse
+    kinematics against them (a recording cannot react). object, target_force and
+    normal_angle then come from the recording; `truth` is None, so the truth entries of
+    `info` are absent.
+    stream: the recording to replay (backend "replay" only).
+    stream_out: save each episode's stream (every tick from reset: frames, applied joint
+    references, F_d, K, S_v, the ICS's contact point and normal angle) to this .npz;
+    episode k > 0 goes to `<stem>_<k>.npz`.
 
     ## Version History
-    v0: first version.
+    v0: first version; backend, stream and stream_out added with issue 10.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -126,7 +142,22 @@ class FingerExploreEnv(gym.Env):
                  max_no_contact_s: float = 1.0, leave_penalty: float = 10.0, servo_ki: float = 20.0,
                  servo_time_constant_s: float = 0.095, normal_angle: str = "radial",
                  render_mode: str | None = None, width: int = 320, height: int = 240,
-                 recording: str | Path | None = None) -> None:
+                 recording: str | Path | None = None, backend: str = "sim", stream: str | Path | None = None,
+                 stream_out: str | Path | None = None) -> None:
+        if backend not in BACKENDS:
+            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
+        replay = None
+        if backend == "replay":
+            if stream is None:
+                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
+            if render_mode is not None:
+                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+            replay = FingerReplayPlant.from_file(stream)
+            setup = replay.setup
+            object, target_force = setup.get("object"), setup.get("target_force_n")
+            normal_angle, stage = setup.get("normal_angle", "radial"), setup.get("stage", stage)
+        elif stream is not None:
+            raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
         if object not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage not in STAGE_MODES:
@@ -142,13 +173,17 @@ class FingerExploreEnv(gym.Env):
         params = ExplorationTaskParams(target_force_n=target_force, workspace_x_mm=tuple(workspace_x_mm),
                                        max_no_contact_s=max_no_contact_s, normal_angle=normal_angle)
         self.object = object
+        self.stage = stage
+        self.backend = backend
+        self.stream_out = None if stream_out is None else Path(stream_out)
+        self._episode = -1
         self.target_force_n = params.target_force_n
         self.max_steps = max_steps
         self.leave_penalty = float(leave_penalty)
         self.render_mode = render_mode
         self._size = (height, width)
         servo = JointServoParams(time_constant_s=float(servo_time_constant_s), integral_gain_per_s=float(servo_ki))
-        self.plant = FingerMujocoPlant(object, control_dt_s=0.01, stage_mode=stage, servo=servo)
+        self.plant = replay or FingerMujocoPlant(object, control_dt_s=0.01, stage_mode=stage, servo=servo)
         self.task = ExplorationTask(self.plant, params)
         self.controller = ExplorationController(self.task.controller_params)
         self.dt_s = self.task.dt_s
@@ -188,7 +223,19 @@ class FingerExploreEnv(gym.Env):
         area_mm = (options or {}).get("area_x_mm", 0.0)
         if isinstance(area_mm, bool) or not isinstance(area_mm, (int, float)):
             raise ConfigError(f"options['area_x_mm'] must be a number of mm, got {area_mm!r}")
-        state, approach_steps = self.task.reset(seed, float(area_mm))
+        self._episode += 1
+        self.task.stream_out = self._stream_path()
+        if self.stream_out is not None:
+            setup = ExplorationSetup(object=self.object, target_force_n=self.target_force_n, stage=self.stage,
+                                     area_x_mm=float(area_mm), max_steps=self.max_steps,
+                                     normal_angle=self.task.params.normal_angle)
+            self.task.provenance = {"backend": self.backend, "seed": seed, "setup": asdict(setup), "law": "agent",
+                                    "step_source": "agent", "fuzzy_params": None, "pid_gains": None,
+                                    "controller": "FingerExplore-v0 agent"}
+        try:
+            state, approach_steps = self.task.reset(seed, float(area_mm))
+        except ReplayEnded:
+            raise ConfigError(f"{self.plant.stream.path} ends before the finger touched the object") from None
         self.steps = 0
         self.recording.next_episode()
         self._observation = state.observation()
@@ -203,7 +250,10 @@ class FingerExploreEnv(gym.Env):
         tick = self.task.tick(command)
         self.steps += 1
         terminated = tick.terminated
-        truncated = self.steps >= self.max_steps and not terminated
+        ended = self.steps >= self.max_steps or END_OF_RECORDING in self.plant.status().faults
+        truncated = ended and not terminated
+        if terminated or truncated:
+            self.task.close_stream()
         state = tick.state
         reward_force = -abs(state.normal_force_n - self.target_force_n)
         reward_leave = -self.leave_penalty if terminated else 0.0
@@ -221,6 +271,12 @@ class FingerExploreEnv(gym.Env):
             return None
         return self.plant.render(*self._size)
 
+    def _stream_path(self) -> Path | None:
+        if self.stream_out is None or self._episode == 0:
+            return self.stream_out
+        return self.stream_out.with_name(f"{self.stream_out.stem}_{self._episode}{self.stream_out.suffix}")
+
     def close(self):
+        self.task.close_stream()
         self.plant.close()
         self.recording.close()
