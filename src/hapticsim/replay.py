@@ -24,9 +24,11 @@ Floats are float64, so a replay reproduces a deterministic loop bit for bit. A p
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
+import re
 import zipfile
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -214,6 +216,14 @@ class RecordedStream:
 
     def command_fields(self, row: int) -> dict[str, Any]:
         return {k: v[row] for k, v in self.commands.items()}
+
+
+def stream_file_name(key: str) -> str:
+    """A file name for the stream of the run `key` (e.g. a bench trial's key): the key made
+    file-name safe (runs of other characters than letters, digits, ``_.-`` become ``-``),
+    plus 8 hex digits of its SHA-1, so that two keys never share a file, and ``.npz``."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "-", key).strip("-.")[:160]
+    return f"{safe}_{hashlib.sha1(key.encode()).hexdigest()[:8]}.npz"
 
 
 def _bad(path: Path, why: str) -> ConfigError:

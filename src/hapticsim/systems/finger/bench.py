@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import hashlib
 import math
 import re
 from dataclasses import dataclass
@@ -49,6 +48,7 @@ from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
 from hapticsim.errors import ConfigError
+from hapticsim.replay import stream_file_name as replay_file_name
 from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
 from hapticsim.systems.finger.protocol import ExplorationSetup, adaptive_session, explore
@@ -163,11 +163,9 @@ def _fidelity_trial(case: dict) -> TrialResult:
 
 
 def stream_file_name(trial: Trial) -> str:
-    """The trial's stream file name: its key made file-name safe, plus 8 hex digits of the
-    key's SHA-1 (so two keys never share a file), ``.npz``."""
-    key = trial.key
-    safe = re.sub(r"[^A-Za-z0-9_.=-]+", "-", key.removeprefix(f"{trial.system}|")).replace("=", "")
-    return f"{safe.strip('-')}_{hashlib.sha1(key.encode()).hexdigest()[:8]}.npz"
+    """The trial's stream file name (`hapticsim.replay.stream_file_name` of its key without
+    the system); a session's exploration j adds ``_exploration<j>``."""
+    return replay_file_name(trial.key.removeprefix(f"{trial.system}|"))
 
 
 def run_finger_trial(trial: Trial, want_signals: bool, stream_dir: str | None = None) -> TrialResult:

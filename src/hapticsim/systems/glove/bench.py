@@ -23,6 +23,11 @@ Trial kinds are typed specs (`systems.glove.specs`) stored in `Trial.controller`
 
 Also: the trajectory predictor's time per update with all 33 grasps (one 20 Hz sample), and
 PNG figures (confusion matrices, accuracy vs motion) in ``--figures`` (written by `summarize`).
+
+Streams: ``--save-streams DIR`` writes every assist trial's stream (`systems.glove.stream`) to
+DIR, named from the trial key (`hapticsim.replay.stream_file_name`); the prediction trials
+(hust, glove) run no control loop and write none. ``--backend replay --recording FILE.npz
+--modes ...`` evaluates assist modes open loop on a recorded reach (`systems.glove.replay_bench`).
 """
 
 from __future__ import annotations
@@ -48,14 +53,16 @@ from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer
 from hapticsim.prediction import SyntheticDatasetParams, TrajectoryParams, generate_dataset, run_evaluation
 from hapticsim.prediction.evaluate import PAPER_TABLE_I, SPLITS, EvaluationParams, train_models
 from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
-    PAPER_GLOVE_ACCURACY, GloveDatasetParams, GloveEvaluationParams, evaluate_glove, generate_glove_dataset, \
-    glove_pca_spectrum, train_glove_predictor
+    PAPER_GLOVE_ACCURACY, GloveDatasetParams, GloveEvaluationParams, assist_predictor, evaluate_glove, \
+    generate_glove_dataset, glove_pca_spectrum
 from hapticsim.systems.glove.frames import GLOVE_DIGITS
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
+from hapticsim.replay import stream_file_name
 from hapticsim.systems.glove.predictor import GlovePredictor
+from hapticsim.systems.glove.replay_bench import replay_trials, run_glove_replay_trial, summarize_replay
 from hapticsim.systems.glove.specs import ASSIST_MODES, AssistSpec, GlovePrediction, HustPrediction, \
-    parse_trial_spec
+    parse_assist_mode, parse_trial_spec
 
 PARTS: tuple[str, ...] = ("hust", "glove", "assist")
 #: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
@@ -120,20 +127,28 @@ def run_glove_subject(trial: Trial) -> TrialResult:
     return TrialResult(metrics)
 
 
-@functools.lru_cache(maxsize=4)
-def _assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
-    """The assist's predictor, trained on glove subject 1's recordings (once per process)."""
-    data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
-                                  rng=np.random.default_rng(seed))  # fmt: skip
-    return train_glove_predictor(data)
+#: The assist's predictor, trained on glove subject 1's recordings (former name, kept importable).
+_assist_predictor = assist_predictor
 
 
 #: Assist metrics computed from the plant's `truth` (true MCP angles): absent when it has none.
 TRUTH_METRICS: tuple[str, ...] = ("completed", "completion_time_s", "final_error_deg")
 
 
+def assist_provenance(trial: Trial, spec: AssistSpec, backend: str) -> dict[str, Any]:
+    """What an assist trial's stream ``provenance`` holds: enough to rebuild its predictor
+    and assist on the recorded frames (`replay_bench`)."""
+    case = trial.case_dict
+    return {"backend": backend, "trial": trial.key, "seed": trial.seed, "mode": str(spec),
+            "amplification": spec.amplification, "prediction_authority": spec.assisted, "case": case,
+            "grasp": case["grasp"], "impairment": case["impairment"],
+            "predictor": {"kind": "glove_recordings", "seed": int(case["predictor_seed"]),
+                          "train_trials": int(case["train_trials"])}}
+
+
 def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
-                     make_plant: Callable[..., Any] = GloveMujocoPlant) -> TrialResult:
+                     make_plant: Callable[..., Any] = GloveMujocoPlant,
+                     stream_out: str | Path | None = None) -> TrialResult:
     """One reach of an impaired wearer in the glove (SEAs connected), assisted by Eq. 22 or not.
 
     Per 20 Hz tick of `GloveAssistLoop`: the predictor reads the potentiometers and gives
@@ -148,20 +163,37 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
     MCP error within the tolerance, from motion onset) and `final_error_deg` (true MCP angles at
     the end); their names predate the truth split and are pinned by the golden test.
     ``make_plant(control_dt_s=, hand=)`` builds the glove plant (a `Plant[GloveFrame,
-    GloveCommand]` with ``ctrl_low``/``ctrl_high``; default the MuJoCo one).
+    GloveCommand]` with ``ctrl_low``/``ctrl_high``; default the MuJoCo one). With
+    `stream_out` the episode's stream (`systems.glove.stream`) is written there; an
+    interrupted trial leaves the ticks it finished, marked incomplete.
     """
     case = trial.case_dict
     wearer = SimulatedWearer(float(case["impairment"]))
     plant = make_plant(control_dt_s=0.05, hand=wearer)
     assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
                                      plant.ctrl_low, plant.ctrl_high)  # fmt: skip
-    predictor = _assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
-    loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted)
-    rng = np.random.default_rng(trial.seed)
+    predictor = assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
+    loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted, stream_out=stream_out)
+    backend = "sim" if isinstance(plant, GloveMujocoPlant) else type(plant).__name__
+    loop.provenance = assist_provenance(trial, spec, backend)
+    try:
+        return _assist_episode(loop, wearer, case, trial.seed, want_signals)
+    except BaseException:
+        loop.close_stream(complete=False)  # what finished is kept, marked incomplete
+        raise
+    finally:
+        loop.close_stream()
+
+
+def _assist_episode(loop: GloveAssistLoop, wearer: SimulatedWearer, case: dict[str, Any], seed: int,
+                    want_signals: bool) -> TrialResult:
+    plant, predictor = loop.plant, loop.predictor
+    rng = np.random.default_rng(seed)
     frame = loop.reset(seed=int(rng.integers(2**31)))
     truth = plant.truth
     q0_rad = frame.mcp_rad if truth is None else truth.mcp_rad()
     wearer.start(case["grasp"], q0_rad, rng=rng, start_time_s=frame.time_s)
+    loop.target_rad = wearer.target_rad
     n = int(round(float(case["episode_s"]) / plant.control_dt_s))
     tol = float(case["completion_tol_deg"])
     time_s = np.zeros(n)
@@ -211,15 +243,33 @@ def one_blas_thread():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def run_glove_bench_trial(trial: Trial, want_signals: bool) -> TrialResult:
-    """The runner's entry point: parse the trial's spec (``trial.controller``) once, dispatch on its type."""
+def run_glove_bench_trial(trial: Trial, want_signals: bool, stream_dir: str | None = None) -> TrialResult:
+    """The runner's entry point: parse the trial's spec (``trial.controller``) once, dispatch on its type.
+    With `stream_dir`, an assist trial's stream goes there (named from the trial key)."""
     spec = parse_trial_spec(trial.controller)
     with one_blas_thread():
         if isinstance(spec, HustPrediction):
             return run_hust_subject(trial)
         if isinstance(spec, GlovePrediction):
             return run_glove_subject(trial)
-        return run_assist_trial(trial, spec, want_signals)
+        stream_out = None if stream_dir is None else Path(stream_dir) / assist_stream_name(trial)
+        return run_assist_trial(trial, spec, want_signals, stream_out=stream_out)
+
+
+def assist_stream_name(trial: Trial) -> str:
+    """An assist trial's stream file name: `hapticsim.replay.stream_file_name` of its key
+    without the system."""
+    return stream_file_name(trial.key.removeprefix(f"{trial.system}|"))
+
+
+def run_replay_trial(trial: Trial, want_signals: bool, stream_dir: str | None = None) -> TrialResult:
+    """`replay_bench.run_glove_replay_trial` (one BLAS thread), writing the replayed stream to
+    `stream_dir` when given."""
+    stream_out = None
+    if stream_dir is not None:
+        stream_out = Path(stream_dir) / f"replay_{stream_file_name(trial.key.removeprefix('glove|'))}"
+    with one_blas_thread():
+        return run_glove_replay_trial(trial, want_signals, stream_out)
 
 
 # ----- the predictor's cost per update ---------------------------------------------------------
@@ -320,9 +370,36 @@ class GloveBench:
         parser.add_argument("--figures", default=None, metavar="DIR",
                             help="directory for the PNG figures (default: beside --out, else ./bench_glove_figures)")
         parser.add_argument("--no-figures", action="store_true", help="write no figures")
+        parser.add_argument("--backend", choices=("sim", "replay"), default="sim",
+                            help="sim (default) or replay: evaluate --modes open loop on the recorded assist "
+                                 "reach --recording (its predictor and protocol come from it)")
+        parser.add_argument("--recording", default=None, metavar="FILE.npz",
+                            help="stream file to replay (from --save-streams or run glove --save-stream)")
+        parser.add_argument("--modes", type=csv_list(str), default=None,
+                            help="assist modes to replay: assisted, unassisted, or mode:K with another gain K "
+                                 f"(default: {','.join(ASSIST_MODES)}; --backend replay only)")
+        parser.add_argument("--save-streams", default=None, metavar="DIR",
+                            help="write every assist trial's stream of frames, applied motor commands and loop "
+                                 "signals to DIR (one .npz per trial; see hapticsim.replay)")
         parser.set_defaults(seeds=3)
 
     def build(self, args: argparse.Namespace) -> tuple[list[Trial], Callable[[Trial, bool], TrialResult]]:
+        stream_dir = getattr(args, "save_streams", None)
+        if stream_dir is not None:
+            Path(stream_dir).mkdir(parents=True, exist_ok=True)
+        if getattr(args, "backend", "sim") == "replay":
+            trials = replay_trials(args.recording, list(args.modes or ASSIST_MODES))
+            return trials, functools.partial(run_replay_trial, stream_dir=stream_dir)
+        if getattr(args, "recording", None):
+            raise ConfigError("--recording needs --backend replay")
+        if getattr(args, "modes", None):
+            raise ConfigError("--modes needs --backend replay (the assist part runs both modes)")
+        trials, trial_fn = self._build_sim(args)
+        if stream_dir is None:
+            return trials, trial_fn
+        return trials, functools.partial(run_glove_bench_trial, stream_dir=str(stream_dir))
+
+    def _build_sim(self, args: argparse.Namespace) -> tuple[list[Trial], Callable[[Trial, bool], TrialResult]]:
         bad = [p for p in args.parts if p not in PARTS]
         if bad or len(set(args.parts)) != len(args.parts):
             raise ConfigError(f"unknown or repeated part(s) {bad or args.parts}; valid: {', '.join(PARTS)}")
@@ -353,6 +430,10 @@ class GloveBench:
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
         """The tables (and, unless --no-figures, the PNGs, whose paths end the text)."""
+        if getattr(args, "backend", "sim") == "replay":
+            order = {str(parse_assist_mode(m)): k for k, m in enumerate(args.modes or ASSIST_MODES)}
+            return summarize_replay(sorted(records, key=lambda r: order.get(r["controller"], len(order))),
+                                    args.recording)
         parts = ["Data: the HUST-like set and the glove recordings are SYNTHETIC (simulated subjects; the HUST "
                  "data and the paper's glove recordings are not available). See README, 'hapticsim bench glove'."]
         hust = [r for r in records if r.get("controller") == str(HustPrediction()) and r.get("status") == "ok"]

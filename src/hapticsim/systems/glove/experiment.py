@@ -31,6 +31,7 @@ plant's `truth`: recording needs a simulating plant.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -397,3 +398,12 @@ def train_glove_predictor(dataset: GloveDataset, params: GloveEvaluationParams =
     trajectory = dataclasses.replace(params.trajectory, max_history=max_history)
     return fit_glove_predictor([t.time_s for t in dataset.trials], angles, labels, grasps, params.n_components,
                                params.gp, trajectory, params.eq21_expansion)
+
+
+@functools.lru_cache(maxsize=4)
+def assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
+    """The assist's predictor (`bench glove`'s assist part, `run glove`, their replays),
+    trained on glove subject 1's recordings with ``trials_per_object`` trials (once per process)."""
+    data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
+                                  rng=np.random.default_rng(seed))  # fmt: skip
+    return train_glove_predictor(data)

@@ -2,7 +2,9 @@
 
 The same trial as one assist cell of `hapticsim bench glove` (`bench.run_assist_trial`, the
 `GloveAssistLoop` with Eq. 22): ``--mode assisted`` (w = P(predicted grasp), K = 2.5) or
-``unassisted`` (w = 0, K = 1, a glove that follows the finger).
+``unassisted`` (w = 0, K = 1, a glove that follows the finger), or either with another
+amplification K of u_u (``assisted:K``). ``--save-stream`` writes the reach's stream
+(`systems.glove.stream`).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ class GloveRun:
     help = "one assisted or unassisted glove reach of an impaired wearer (Eq. 22)"
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
-        parser.add_argument("--mode", default="assisted", help=f"{' | '.join(ASSIST_MODES)} (default: assisted)")
+        parser.add_argument("--mode", default="assisted",
+                            help=f"{' | '.join(ASSIST_MODES)}, or mode:K with another gain K (default: assisted)")
         parser.add_argument("--grasp", default="tripod", help=f"{' | '.join(GLOVE_GRASP_NAMES)} (default: tripod)")
         parser.add_argument("--impairment", type=float, default=0.5,
                             help="wearer impairment in [0, 1): active torque x (1 - impairment) (default 0.5)")
@@ -38,19 +41,24 @@ class GloveRun:
                             help="recordings per object the predictor is trained on (default 2)")
         parser.add_argument("--figure", default=None, metavar="FILE.png",
                             help="save MCP angles vs target, w and the predicted grasp over time")
+        parser.add_argument("--save-stream", default=None, metavar="FILE.npz",
+                            help="save the reach's stream of frames, applied motor commands and loop signals "
+                                 "(replay it with bench glove --backend replay --recording FILE.npz)")
 
     def run(self, args: argparse.Namespace) -> int:
         spec = parse_trial_spec(args.mode)
         if not isinstance(spec, AssistSpec):
-            raise ConfigError(f"unknown --mode {args.mode!r}; valid: {', '.join(ASSIST_MODES)}")
+            raise ConfigError(f"unknown --mode {args.mode!r}; valid: {', '.join(ASSIST_MODES)}, mode:K")
         check_assist_options([args.grasp], [args.impairment], args.episode, args.completion_tol)
         case = assist_case(args.grasp, args.impairment, args.episode, args.completion_tol, args.data_seed,
                            args.train_trials)
         trial = make_trials("glove", [str(spec)], [case], [args.seed])[0]
         with one_blas_thread():
-            result = run_assist_trial(trial, spec, want_signals=True)
+            result = run_assist_trial(trial, spec, want_signals=True, stream_out=args.save_stream)
         predicted = GLOVE_GRASP_NAMES[int(result.signals["predicted_grasp"][-1])]
         print(json.dumps({"trial": trial.key, **result.metrics, "final_prediction": predicted}, indent=2))
+        if args.save_stream:
+            print(f"stream: {args.save_stream}")
         recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
         recorder.send_signals(f"glove/{spec}", result.time_s, result.signals, SIGNAL_LABELS)
         recorder.close()

@@ -5,10 +5,13 @@ stored in `Trial.controller` (results files, ``--resume`` and the golden keys us
     "predict_glove"  GlovePrediction    Sec. III-B on MuJoCo glove recordings (Fig. 11)
     "assisted"       AssistSpec(True)   Eq. 22 with w = P(predicted grasp), K = 2.5
     "unassisted"     AssistSpec(False)  w = 0, K = 1: a glove that follows the finger
+    "assisted:K"     AssistSpec(True, K)   the same with another amplification K of u_u
+    "unassisted:K"   AssistSpec(False, K)  (e.g. "unassisted:2.5": K = 2.5 without prediction)
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Union
 
@@ -33,17 +36,27 @@ class GlovePrediction:
 
 @dataclass(frozen=True)
 class AssistSpec:
-    """One reach of an impaired wearer with the Eq. 22 assist (``assisted``) or a transparent
-    glove. ``amplification``: K of u_u (2.5 assisted, 1 transparent)."""
+    """One reach of an impaired wearer with the Eq. 22 assist (``assisted``: w = P(predicted
+    grasp)) or without the prediction's authority (w = 0). ``gain``: K of u_u (None: the
+    default, 2.5 assisted, 1 unassisted, a transparent glove)."""
 
     assisted: bool
+    gain: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.gain is not None and not (isinstance(self.gain, (int, float)) and math.isfinite(self.gain)
+                                          and 0.0 < self.gain <= 10.0):
+            raise ConfigError(f"assist gain K must be within 0..10, got {self.gain!r}")
 
     @property
     def amplification(self) -> float:
+        if self.gain is not None:
+            return float(self.gain)
         return 2.5 if self.assisted else 1.0
 
     def __str__(self) -> str:
-        return "assisted" if self.assisted else "unassisted"
+        mode = "assisted" if self.assisted else "unassisted"
+        return mode if self.gain is None else f"{mode}:{self.gain:g}"
 
 
 GloveTrialSpec = Union[HustPrediction, GlovePrediction, AssistSpec]
@@ -56,7 +69,23 @@ ASSIST_MODES: tuple[str, ...] = (str(AssistSpec(False)), str(AssistSpec(True)))
 
 def parse_trial_spec(text: str) -> GloveTrialSpec:
     """The spec a `Trial.controller` string names; ConfigError listing the valid ones."""
+    mode, sep, gain = text.partition(":")
+    if sep and mode in ASSIST_MODES:
+        try:
+            value = float(gain)
+        except ValueError:
+            raise ConfigError(f"bad assist gain {gain!r} in {text!r}; expected {mode}:K with a number K") from None
+        return AssistSpec(mode == "assisted", value)
     try:
         return SPECS[text]
     except KeyError:
-        raise ConfigError(f"unknown glove bench trial kind {text!r}; valid: {', '.join(SPECS)}") from None
+        raise ConfigError(f"unknown glove bench trial kind {text!r}; valid: {', '.join(SPECS)}, "
+                          "assisted:K, unassisted:K") from None
+
+
+def parse_assist_mode(text: str) -> AssistSpec:
+    """An assist mode (``assisted``, ``unassisted``, ``assisted:K``, ``unassisted:K``)."""
+    spec = parse_trial_spec(text)
+    if not isinstance(spec, AssistSpec):
+        raise ConfigError(f"unknown assist mode {text!r}; valid: {', '.join(ASSIST_MODES)}, assisted:K, unassisted:K")
+    return spec
