@@ -14,12 +14,16 @@ from hapticsim.errors import ConfigError
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer, WearerParams
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.recording import EpisodeRecording
+from hapticsim.replay import END_OF_RECORDING
 from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand, GloveFrame
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
 from hapticsim.systems.glove.predictor import make_glove_predictor
+from hapticsim.systems.glove.stream import GloveReplayPlant
 
 __all__ = ["RmlGloveEnv", "make_glove_predictor"]
+
+BACKENDS = ("sim", "replay")
 
 
 class RmlGloveEnv(gym.Env):
@@ -82,7 +86,8 @@ class RmlGloveEnv(gym.Env):
     reach duration drawn in 1.0-1.6 s; the grasp is `grasp` or, if None, drawn per episode.
 
     ## Episode End
-    No termination; truncated after `episode_s` (default 3 s = 60 steps at 20 Hz).
+    No termination; truncated after `episode_s` (default 3 s = 60 steps at 20 Hz), or, on the
+    replay backend, when the recording ends.
 
     ## Arguments
     grasp (None | "medium_cylinder" | "ring" | "tripod" | "quadpod" | "ventral"), impairment
@@ -90,17 +95,39 @@ class RmlGloveEnv(gym.Env):
     (None | "rgb_array"), width, height, recording (None | a Rerun ``.rrd`` path: per episode
     ``glove/episode_<k>/`` the MCP potentiometers, the target, the SEA deflection and the motor
     [rad] per digit, and with ``observe_prediction`` w and the predicted grasp's index).
+    backend: "sim" (MuJoCo) or "replay": the recorded frames of `stream` (an .npz of a glove
+    run's stream, `systems.glove.stream`) are played back open loop (a recording cannot
+    react to the agent's motor commands); grasp, impairment and the grasp's target come from
+    the recording, `truth` is None (``true_mcp_rad`` absent) and `render_mode` needs "sim".
+    stream: the recording to replay (backend "replay" only).
+    stream_out: save each episode's stream (frames, applied motor commands, the prediction
+    and its probability, the target) to this .npz; episode k > 0 goes to `<stem>_<k>.npz`.
 
     ## Version History
     v0: first version. Since issue 10 the grasp term of the reward reads the potentiometers
-    (it read the true MCP angles), and ``recording=`` exists.
+    (it read the true MCP angles), and ``recording=``, ``backend``, ``stream`` and
+    ``stream_out`` exist.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, grasp: str | None = None, impairment: float = 0.5, observe_prediction: bool = False,
                  episode_s: float = 3.0, force_weight: float = 1.0, render_mode: str | None = None,
-                 width: int = 320, height: int = 240, recording: str | Path | None = None) -> None:
+                 width: int = 320, height: int = 240, recording: str | Path | None = None,
+                 backend: str = "sim", stream: str | Path | None = None, stream_out: str | Path | None = None) -> None:
+        if backend not in BACKENDS:
+            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
+        replay = None
+        if backend == "replay":
+            if stream is None:
+                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
+            if render_mode is not None:
+                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+            replay = GloveReplayPlant.from_file(stream)
+            grasp = replay.protocol.get("grasp", grasp)
+            impairment = float(replay.protocol.get("impairment", impairment))
+        elif stream is not None:
+            raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
         if grasp is not None and grasp not in GLOVE_GRASP_NAMES:
             raise ConfigError(f"unknown grasp {grasp!r}; valid: None, {', '.join(GLOVE_GRASP_NAMES)}")
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -114,7 +141,10 @@ class RmlGloveEnv(gym.Env):
         self.grasp = grasp
         self.observe_prediction = bool(observe_prediction)
         self.force_weight = float(force_weight)
-        self.plant = GloveMujocoPlant(control_dt_s=0.05, hand=self.wearer)
+        self.backend = backend
+        self.stream_out = None if stream_out is None else Path(stream_out)
+        self._episode = -1
+        self.plant = replay or GloveMujocoPlant(control_dt_s=0.05, hand=self.wearer)
         self.loop = GloveAssistLoop(self.plant, make_glove_predictor() if self.observe_prediction else None)
         self.max_steps = int(round(episode_s / self.plant.control_dt_s))
         self.render_mode = render_mode
@@ -177,8 +207,20 @@ class RmlGloveEnv(gym.Env):
         super().reset(seed=seed)
         plant_seed = int(self.np_random.integers(2**31))
         grasp = self.grasp or GLOVE_GRASP_NAMES[int(self.np_random.integers(len(GLOVE_GRASP_NAMES)))]
+        self._episode += 1
+        self.loop.stream_out = self._stream_path()
+        self.loop.provenance = {
+            "backend": self.backend, "seed": seed, "grasp": grasp, "impairment": self.impairment, "mode": "agent",
+            "controller": "RMLGlove-v0 agent",
+            "predictor": {"kind": "synthetic", "seed": 0, "trials_per_grasp": 5} if self.observe_prediction else None}
         self._frame = self.loop.reset(plant_seed)
-        self.wearer.start(grasp, self.plant.truth.mcp_rad(), rng=self.np_random, start_time_s=self._frame.time_s)
+        if isinstance(self.plant, GloveReplayPlant):  # the recorded wearer's intent; it applies no torque here
+            target = self.plant.target_rad
+            self.wearer.start(grasp, self._frame.mcp_rad, duration_s=self.wearer.params.duration_s[0],
+                              start_time_s=self._frame.time_s, target_rad=target if np.all(np.isfinite(target)) else None)
+        else:
+            self.wearer.start(grasp, self.plant.truth.mcp_rad(), rng=self.np_random, start_time_s=self._frame.time_s)
+        self.loop.target_rad = self.wearer.target_rad
         self._steps = 0
         self.recording.next_episode()
         self._record()
@@ -194,7 +236,9 @@ class RmlGloveEnv(gym.Env):
         self._record()
         grasp_term = -float(np.mean(np.abs(self._frame.mcp_rad - self.wearer.target_rad)))
         force_term = -self.force_weight * float(np.mean(np.abs(self._frame.sea_torque_nm)))
-        truncated = self._steps >= self.max_steps
+        truncated = self._steps >= self.max_steps or END_OF_RECORDING in self.plant.status().faults
+        if truncated:
+            self.loop.close_stream()
         info = self._info(reward_grasp=grasp_term, reward_force=force_term)
         return self._observation(), grasp_term + force_term, False, truncated, info
 
@@ -206,7 +250,13 @@ class RmlGloveEnv(gym.Env):
                                              azimuth=150.0, elevation=-25.0)
         return self._renderer.render(self.plant.data, self.plant.truth.palm_pos_m() + np.array([0.06, 0.0, 0.0]))
 
+    def _stream_path(self) -> Path | None:
+        if self.stream_out is None or self._episode == 0:
+            return self.stream_out
+        return self.stream_out.with_name(f"{self.stream_out.stem}_{self._episode}{self.stream_out.suffix}")
+
     def close(self):
+        self.loop.close_stream()
         self.recording.close()
         if self._renderer is not None:
             self._renderer.close()
