@@ -5,5 +5,7 @@ frames (FingerFrame, FingerCommand, FingerStart) -> plant (FingerMujocoPlant, a
 reference) -> task (ExplorationTask: the one control loop of Algorithm 2) -> env
 (FingerExplore-v0), protocol (Algorithms 2 and 3 with ExplorationController), specs (the
 bench's typed controller specs), bench (`hapticsim bench finger`), run (`hapticsim run
-finger`), fidelity (the simulator's own sliding fidelity).
+finger`), fidelity (the simulator's own sliding fidelity), stream (the stream codec and
+FingerReplayPlant), replay_bench (`bench finger --backend replay`: force laws open loop on
+a recorded exploration).
 """

@@ -299,23 +299,22 @@ class FingerBench:
 
     def build(self, args: argparse.Namespace):
         stream_dir = getattr(args, "save_streams", None)
-        if stream_dir is not None:
-            Path(stream_dir).mkdir(parents=True, exist_ok=True)
         if getattr(args, "backend", "sim") == "replay":
             if args.figure:
                 raise ConfigError("--figure draws the sim parts; with --backend replay use --rerun for the signals")
             trials = replay_trials(args.recording, list(args.laws or DEFAULT_REPLAY_LAWS))
-            if stream_dir is None:
-                return trials, run_finger_replay_trial
-            return trials, functools.partial(run_replay_trial_saving_stream, stream_dir=str(stream_dir))
-        if getattr(args, "recording", None):
-            raise ConfigError("--recording needs --backend replay")
-        if getattr(args, "laws", None):
-            raise ConfigError("--laws needs --backend replay (the sim parts name their own laws)")
-        trials, trial_fn = self._build_sim(args)
+            trial_fn, with_streams = run_finger_replay_trial, run_replay_trial_saving_stream
+        else:
+            if getattr(args, "recording", None):
+                raise ConfigError("--recording needs --backend replay")
+            if getattr(args, "laws", None):
+                raise ConfigError("--laws needs --backend replay (the sim parts name their own laws)")
+            trials, trial_fn = self._build_sim(args)
+            with_streams = run_finger_trial
         if stream_dir is None:
             return trials, trial_fn
-        return trials, functools.partial(run_finger_trial, stream_dir=str(stream_dir))
+        Path(stream_dir).mkdir(parents=True, exist_ok=True)
+        return trials, functools.partial(with_streams, stream_dir=str(stream_dir))
 
     def _build_sim(self, args: argparse.Namespace):
         self._validate(args)
@@ -358,7 +357,7 @@ class FingerBench:
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
         if getattr(args, "backend", "sim") == "replay":
-            order = {law: k for k, law in enumerate(args.laws or DEFAULT_REPLAY_LAWS)}
+            order = {str(parse_force_law(law)): k for k, law in enumerate(args.laws or DEFAULT_REPLAY_LAWS)}
             return summarize_replay(sorted(records, key=lambda r: order.get(r["controller"], len(order))),
                                     args.recording)
         return summarize_finger(records)

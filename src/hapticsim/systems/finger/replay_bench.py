@@ -102,7 +102,8 @@ def replay_trials(recording: str | None, laws: list[str]) -> list[Trial]:
         parse_force_law(law)
     task = replay_task(recording)  # a missing, corrupt or other-system file fails here
     replay_controller(task.plant, task, laws[0])
-    return make_trials("finger", laws, [{"part": "replay", "recording": str(recording)}], [0])
+    return make_trials("finger", [str(parse_force_law(law)) for law in laws],
+                       [{"part": "replay", "recording": str(recording)}], [0])
 
 
 def command_differences(recorded: dict[str, np.ndarray], replayed: dict[str, np.ndarray]) -> dict[str, float]:

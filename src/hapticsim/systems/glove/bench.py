@@ -385,19 +385,20 @@ class GloveBench:
 
     def build(self, args: argparse.Namespace) -> tuple[list[Trial], Callable[[Trial, bool], TrialResult]]:
         stream_dir = getattr(args, "save_streams", None)
-        if stream_dir is not None:
-            Path(stream_dir).mkdir(parents=True, exist_ok=True)
         if getattr(args, "backend", "sim") == "replay":
             trials = replay_trials(args.recording, list(args.modes or ASSIST_MODES))
-            return trials, functools.partial(run_replay_trial, stream_dir=stream_dir)
-        if getattr(args, "recording", None):
-            raise ConfigError("--recording needs --backend replay")
-        if getattr(args, "modes", None):
-            raise ConfigError("--modes needs --backend replay (the assist part runs both modes)")
-        trials, trial_fn = self._build_sim(args)
+            trial_fn, with_streams = run_replay_trial, run_replay_trial
+        else:
+            if getattr(args, "recording", None):
+                raise ConfigError("--recording needs --backend replay")
+            if getattr(args, "modes", None):
+                raise ConfigError("--modes needs --backend replay (the assist part runs both modes)")
+            trials, trial_fn = self._build_sim(args)
+            with_streams = run_glove_bench_trial
         if stream_dir is None:
             return trials, trial_fn
-        return trials, functools.partial(run_glove_bench_trial, stream_dir=str(stream_dir))
+        Path(stream_dir).mkdir(parents=True, exist_ok=True)
+        return trials, functools.partial(with_streams, stream_dir=str(stream_dir))
 
     def _build_sim(self, args: argparse.Namespace) -> tuple[list[Trial], Callable[[Trial, bool], TrialResult]]:
         bad = [p for p in args.parts if p not in PARTS]
