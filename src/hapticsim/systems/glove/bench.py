@@ -33,7 +33,6 @@ DIR, named from the trial key (`hapticsim.replay.stream_file_name`); the predict
 from __future__ import annotations
 
 import argparse
-import contextlib
 import functools
 import math
 import time
@@ -54,7 +53,7 @@ from hapticsim.prediction import SyntheticDatasetParams, TrajectoryParams, gener
 from hapticsim.prediction.evaluate import PAPER_TABLE_I, SPLITS, EvaluationParams, train_models
 from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
     PAPER_GLOVE_ACCURACY, GloveDatasetParams, GloveEvaluationParams, assist_predictor, evaluate_glove, \
-    generate_glove_dataset, glove_pca_spectrum
+    generate_glove_dataset, glove_pca_spectrum, one_blas_thread
 from hapticsim.systems.glove.frames import GLOVE_DIGITS
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
@@ -230,17 +229,6 @@ def _assist_episode(loop: GloveAssistLoop, wearer: SimulatedWearer, case: dict[s
         if truth is not None:
             signals["mcp_deg"] = np.degrees(mcp)
     return TrialResult(metrics, signals, time_s, SIGNAL_LABELS)
-
-
-def one_blas_thread():
-    """One BLAS thread per worker: the trials run in parallel processes and their matrices are
-    small; multithreaded BLAS on a busy machine made the predictors several times slower (as in
-    `controllers.glisp`). Uses threadpoolctl when installed; otherwise changes nothing."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def run_glove_bench_trial(trial: Trial, want_signals: bool, stream_dir: str | None = None) -> TrialResult:

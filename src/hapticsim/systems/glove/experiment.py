@@ -30,6 +30,7 @@ plant's `truth`: recording needs a simulating plant.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
@@ -400,10 +401,24 @@ def train_glove_predictor(dataset: GloveDataset, params: GloveEvaluationParams =
                                params.gp, trajectory, params.eq21_expansion)
 
 
+def one_blas_thread():
+    """One BLAS thread per worker: the trials run in parallel processes and their matrices are
+    small; multithreaded BLAS on a busy machine made the predictors several times slower (as in
+    `controllers.glisp`). Uses threadpoolctl when installed; otherwise changes nothing."""
+    try:
+        from threadpoolctl import threadpool_limits  # optional dependency
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 @functools.lru_cache(maxsize=4)
 def assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
     """The assist's predictor (`bench glove`'s assist part, `run glove`, their replays),
-    trained on glove subject 1's recordings with ``trials_per_object`` trials (once per process)."""
-    data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
-                                  rng=np.random.default_rng(seed))  # fmt: skip
-    return train_glove_predictor(data)
+    trained on glove subject 1's recordings with ``trials_per_object`` trials (once per
+    process), always on one BLAS thread: the fit's last bits depend on the thread count, and
+    the cached predictor must be the same whichever caller trains it first."""
+    with one_blas_thread():
+        data = generate_glove_dataset(GloveDatasetParams(n_subjects=1, n_trials=trials_per_object),
+                                      rng=np.random.default_rng(seed))  # fmt: skip
+        return train_glove_predictor(data)
