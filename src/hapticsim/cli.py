@@ -1,8 +1,10 @@
 """The `hapticsim` command line: bench | tune | train | run | calibrate.
 
-User mistakes (unknown options, bad values, missing files) print one line starting
-with ``hapticsim: error:`` and exit with status 2; set HAPTICSIM_DEBUG=1 for a
-traceback. Ctrl-C exits with 130 after finished work has been written.
+User mistakes (unknown options, bad values, missing or unwritable files) print one line
+starting with ``hapticsim: error:`` and exit with status 2, before any trial runs; set
+HAPTICSIM_DEBUG=1 for a traceback. A stop signal ends the command after finished work
+has been written, with one message and exit status 128 + the signal: 130 for SIGINT
+(Ctrl-C, once or repeatedly), 143 for SIGTERM, 129 for SIGHUP (a closed terminal).
 """
 
 from __future__ import annotations
@@ -10,16 +12,18 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import Sequence
+from typing import Callable, Sequence
 
 from hapticsim._version import __version__
-from hapticsim.bench.options import positive_int
+from hapticsim.bench.options import check_output_file, figure_path, positive_int
+from hapticsim.bench.fingerprint import trial_fingerprints
 from hapticsim.bench.runner import run_trials
 from hapticsim.commands import (add_calibrate_arguments, add_train_arguments, add_tune_arguments,
                                 calibrate_command, train_command, tune_command)
-from hapticsim.errors import EXIT_INTERRUPTED, EXIT_USAGE
+from hapticsim.errors import EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
 from hapticsim.recording import Recorder
 from hapticsim.registry import SYSTEMS, load_run, load_system, systems_with
+from hapticsim.stopping import Interrupted, stop_signals
 
 
 class _Parser(argparse.ArgumentParser):
@@ -75,18 +79,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """Every output path of a grid command checked before any work; --figure gets its suffix."""
+    if getattr(args, "resume", False) and not getattr(args, "out", None):
+        raise ConfigError("--resume needs --out (the results file to continue)")
+    if getattr(args, "out", None):
+        check_output_file("--out", args.out)
+    if getattr(args, "rerun", None):
+        check_output_file("--rerun", args.rerun)
+    if getattr(args, "figure", None):
+        args.figure = str(figure_path("--figure", args.figure))
+
+
 def _run_bench(args: argparse.Namespace) -> int:
+    check_outputs(args)
     system = load_system(args.system)
     trials, trial_fn = system.build(args)
     recorder = Recorder(args.rerun, spawn=args.rerun_spawn)
-    records: list[dict] = []
     try:
         records = run_trials(trials, trial_fn, out=args.out, jobs=args.jobs, resume=args.resume,
-                             recorder=recorder, progress=not args.no_progress)
-    except KeyboardInterrupt:
-        where = f" in {args.out}" if args.out else ""
-        print(f"\nhapticsim: interrupted; finished trials are kept{where}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+                             recorder=recorder, progress=not args.no_progress,
+                             fingerprint=trial_fingerprints(args, trials))
     finally:
         recorder.close()
     print(system.summarize(records, args))
@@ -104,34 +117,79 @@ def _run_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dispatch(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    if args.command == "bench":
+        if args.system is None:
+            parser.error("bench needs a SYSTEM")
+        return _run_bench(args)
+    if args.command == "run":
+        if args.system is None:
+            parser.error("run needs a SYSTEM")
+        if args.rerun:
+            check_output_file("--rerun", args.rerun)
+        return load_run(args.system).run(args)
+    if args.command == "calibrate":
+        if args.out:
+            check_output_file("--out", args.out)
+        return calibrate_command(args)
+    if args.command == "tune":
+        return tune_command(args)
+    if args.command == "train":
+        return train_command(args)
+    parser.error(f"unknown command {args.command!r}")
+    return EXIT_USAGE
+
+
+def _say(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except OSError:  # the terminal is gone (SIGHUP): the exit status still tells
+        pass
+
+
+def guarded(command: Callable[[], int], where: str | None = None) -> int:
+    """Run `command` at the CLI's boundary: stop signals, user errors and OS errors handled.
+
+    A stop signal ends it with one message and 128 + the signal's number (`where` names
+    the results file that keeps the finished trials). ConfigError, ValueError and OSError
+    (a path that cannot be read or written, named in the message) give one
+    ``hapticsim: error:`` line and `EXIT_USAGE`.
+    """
+    with stop_signals() as stop:
+        try:
+            code = command()
+        except Interrupted as exc:
+            kept = f"; finished trials are kept in {where}" if where else "; finished work is kept"
+            _say(f"\nhapticsim: interrupted by {exc.signal_name}{kept}")
+            return exc.exit_code
+        except KeyboardInterrupt:
+            _say("\nhapticsim: interrupted; finished work is kept")
+            return EXIT_INTERRUPTED
+        except (ValueError, OSError) as exc:
+            if os.environ.get("HAPTICSIM_DEBUG"):
+                raise
+            _say(f"hapticsim: error: {_describe(exc)}")
+            return EXIT_USAGE
+        if code == EXIT_INTERRUPTED and stop.signum is not None:
+            return 128 + stop.signum  # a command that reported the stop itself (train, tune)
+        return code
+
+
+def _describe(exc: BaseException) -> str:
+    """The error's message; for an OSError of the system, the path it is about and why."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or exc}"
+    return str(exc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return EXIT_USAGE
-    try:
-        if args.command == "bench":
-            if args.system is None:
-                parser.error("bench needs a SYSTEM")
-            return _run_bench(args)
-        if args.command == "run":
-            if args.system is None:
-                parser.error("run needs a SYSTEM")
-            return load_run(args.system).run(args)
-        if args.command == "calibrate":
-            return calibrate_command(args)
-        if args.command == "tune":
-            return tune_command(args)
-        if args.command == "train":
-            return train_command(args)
-        parser.error(f"unknown command {args.command!r}")
-    except (ValueError, FileNotFoundError, FileExistsError) as exc:
-        if os.environ.get("HAPTICSIM_DEBUG"):
-            raise
-        print(f"hapticsim: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    return 0
+    return guarded(lambda: _dispatch(parser, args), where=getattr(args, "out", None)
+                   if args.command == "bench" else None)
 
 
 if __name__ == "__main__":

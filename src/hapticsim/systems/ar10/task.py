@@ -56,6 +56,10 @@ def finger_references(force_ref_n: float, force_n: np.ndarray, mode: str) -> np.
     raise ConfigError(f"unknown finger reference mode {mode!r}; valid: {', '.join(FINGER_REFERENCE_MODES)}")
 
 
+#: The longest round the task accepts [s] (a day; longer is a typo, and its arrays would not fit).
+MAX_ROUND_S = 86_400.0
+
+
 @dataclass(frozen=True)
 class Ar10TaskParams:
     """Protocol settings (defaults follow Sec. V-A of the AR10 paper where it gives them).
@@ -87,8 +91,12 @@ class Ar10TaskParams:
         for target in self.targets_n:
             if not (np.isfinite(target) and 0.0 < target < self.sensor_range_n):
                 raise ConfigError(f"target {target} N is outside the sensor's range (0, {self.sensor_range_n}) N")
-        if self.round_duration_s <= 0 or self.control_dt_s <= 0:
-            raise ConfigError("round_duration_s and control_dt_s must be > 0")
+        if not (np.isfinite(self.control_dt_s) and self.control_dt_s > 0):
+            raise ConfigError(f"control_dt_s must be finite and > 0, got {self.control_dt_s}")
+        shortest_s = self.control_dt_s * len(self.targets_n)  # one control period per target
+        if not (np.isfinite(self.round_duration_s) and shortest_s <= self.round_duration_s <= MAX_ROUND_S):
+            raise ConfigError(f"round duration must be finite, in [{shortest_s:g}, {MAX_ROUND_S:g}] s (at least "
+                              f"one {self.control_dt_s:g} s control period per target), got {self.round_duration_s}")
         if self.finger_reference not in FINGER_REFERENCE_MODES:
             raise ConfigError(f"unknown finger reference mode {self.finger_reference!r}; "
                               f"valid: {', '.join(FINGER_REFERENCE_MODES)}")
