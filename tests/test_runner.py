@@ -90,29 +90,49 @@ def test_failing_trial_is_recorded_and_retried_on_resume(tmp_path):
     assert sum(r["status"] == "error" for r in again) == 1  # only the failing one re-ran
 
 
-SLOW_SCRIPT = textwrap.dedent("""
-    import sys, time
+GATED_SCRIPT = textwrap.dedent("""
+    import os, sys, time
+    from pathlib import Path
     from hapticsim.bench.runner import TrialResult, make_trials, run_trials
-    def slow(trial, want):
-        time.sleep(0.15)
+    def gated(trial, want):
+        if trial.seed >= 6:  # blocks until the run is stopped
+            Path(sys.argv[2], f"blocked-{trial.seed}").touch()
+            while True:
+                time.sleep(0.02)
         return TrialResult(metrics={"seed": trial.seed})
-    run_trials(make_trials("toy", ["a"], [{"x": 1}], range(200)), slow, out=sys.argv[1],
-               jobs=2, progress=False)
+    if __name__ == "__main__":
+        run_trials(make_trials("toy", ["a"], [{"x": 1}], range(200)), gated, out=sys.argv[1],
+                   jobs=2, progress=False)
 """)
 
 
+def _sigint_default():
+    """SIGINT at its default in the child: a pytest started with SIGINT ignored (a background
+    job of a non-interactive shell) would pass SIG_IGN on, and Python would then ignore the
+    test's Ctrl-C, so every trial ran (the old flaky failure, "assert 200 < 200")."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_interrupt_keeps_finished_trials(tmp_path):
-    out = tmp_path / "r.jsonl"
-    script = tmp_path / "slow.py"
-    script.write_text(SLOW_SCRIPT)
-    proc = subprocess.Popen([sys.executable, str(script), str(out)], start_new_session=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and len(read_results(out)) < 6:
-        time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGINT)
-    proc.wait(timeout=30)
+    """Six trials finish, the rest block until the interrupt: exactly six rows survive."""
+    out, marks = tmp_path / "r.jsonl", tmp_path / "marks"
+    marks.mkdir()
+    script = tmp_path / "gated.py"
+    script.write_text(GATED_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(out), str(marks)], start_new_session=True,
+                            preexec_fn=_sigint_default, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120  # only so that a broken run fails instead of hanging
+        while not (len(read_results(out)) >= 6 and len(list(marks.iterdir())) >= 2):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
     finished = read_results(out)
-    assert 6 <= len(finished) < 200
-    assert all(json.loads(json.dumps(r))["status"] == "ok" for r in finished)
+    assert sorted(r["metrics"]["seed"] for r in finished) == list(range(6))
+    assert all(r["status"] == "ok" for r in finished)
     raw_lines = out.read_text().splitlines()
     assert len(raw_lines) == len(finished)  # every line written is a whole record

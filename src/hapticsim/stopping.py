@@ -77,6 +77,9 @@ _state: StopState | None = None  # the handlers of the running command (one per 
 def stop_signals() -> Iterator[StopState]:
     """Handle SIGINT, SIGTERM and SIGHUP as `Interrupted` inside the block (main thread only).
 
+    The previous handlers come back when the block ends, unless a signal arrived: then
+    ours stay and count later signals, so the exit that follows cannot be cut short.
+
     Outside the main thread (signals cannot be handled there) the block runs unchanged.
     """
     global _state
@@ -95,8 +98,11 @@ def stop_signals() -> Iterator[StopState]:
         yield state
     finally:
         _state = outer
-        for signum, previous in state.previous.items():
-            signal.signal(signum, previous if previous is not None else signal.SIG_DFL)
+        if state.signum is None:
+            for signum, previous in state.previous.items():
+                signal.signal(signum, previous if previous is not None else signal.SIG_DFL)
+        # else the handlers stay: the process is on its way out, and a late Ctrl-C must
+        # only be counted, not turned into a KeyboardInterrupt in the interpreter's exit
 
 
 @contextlib.contextmanager
