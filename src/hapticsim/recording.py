@@ -12,11 +12,39 @@ transforms. Time lives on the ``time`` timeline (seconds) and the ``step`` seque
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
+#: The address the spawned viewer's gRPC server listens on: this machine only. (rerun's own
+#: ``spawn`` binds 0.0.0.0, every interface; to share a viewer on a network, start
+#: ``rerun --bind 0.0.0.0`` yourself, an explicit choice.)
+VIEWER_BIND = "127.0.0.1"
+#: The viewer's port (rerun's default).
+VIEWER_PORT = 9876
+
+
+def viewer_command(port: int = VIEWER_PORT, bind: str = VIEWER_BIND) -> list[str]:
+    """The command line of the viewer `Recorder(spawn=True)` starts, listening on `bind`:`port`."""
+    executable = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    return [executable, "--bind", bind, "--port", str(port), "--memory-limit", "75%"]
+
+
+def spawn_viewer(port: int = VIEWER_PORT, bind: str = VIEWER_BIND) -> subprocess.Popen:
+    """Start a Rerun viewer bound to `bind` (loopback), detached from our session and signals.
+
+    If a viewer already listens on `port`, the new one exits and the existing one is used.
+    Raises OSError (FileNotFoundError) when no ``rerun`` executable is found.
+    """
+    return subprocess.Popen(viewer_command(port, bind), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True,
+                            env={**os.environ, "RERUN_APP_ONLY": "true"})
 
 
 @dataclass
@@ -53,7 +81,8 @@ class Recorder:
     """Writes trials to a Rerun recording: a file (`path`), a viewer (`spawn`), or nothing.
 
     A disabled recorder (neither given) does no work at all, so callers may call it
-    unconditionally. Uses its own `RecordingStream`, never rerun's global one.
+    unconditionally. Uses its own `RecordingStream`, never rerun's global one. A spawned
+    viewer listens on 127.0.0.1 only (`VIEWER_BIND`).
     """
 
     def __init__(self, path: str | Path | None = None, spawn: bool = False,
@@ -72,10 +101,13 @@ class Recorder:
             self._stream.save(str(self.path))
         if spawn:
             try:
-                self._stream.spawn(connect=self.path is None)
-            except Exception as exc:  # no viewer binary or no display: keep the file
+                spawn_viewer(VIEWER_PORT)
+            except OSError as exc:  # no viewer binary: keep the file, or say so
                 if self.path is None:
-                    raise RuntimeError(f"cannot spawn the Rerun viewer: {exc}") from exc
+                    raise OSError(f"cannot spawn the Rerun viewer: {exc}") from exc
+            else:
+                if self.path is None:
+                    self._stream.connect_grpc(f"rerun+http://{VIEWER_BIND}:{VIEWER_PORT}/proxy")
 
     def send_signals(self, prefix: str, time_s: np.ndarray, signals: dict[str, np.ndarray],
                      labels: dict[str, Sequence[str]] | None = None) -> None:

@@ -65,7 +65,7 @@ def trial_fingerprints(args: argparse.Namespace, trials: Sequence[Trial]) -> Cal
 
     A list-valued option whose every item is a controller or case value of some trial is a
     grid factor (the key holds it) and is left out, so growing a grid keeps the finished
-    cells; any other option is in the fingerprint.
+    cells; any other option is in the fingerprint. Every file is read here, once.
     """
     shown = _grid_values(trials)
     protocol: dict[str, Any] = {}
@@ -81,13 +81,15 @@ def trial_fingerprints(args: argparse.Namespace, trials: Sequence[Trial]) -> Cal
     base = json.dumps({"schema": RESULTS_SCHEMA, "version": __version__, "protocol": protocol,
                        "files": files}, sort_keys=True, default=repr)
 
-    def fingerprint(trial: Trial) -> str:
+    def compute(trial: Trial) -> str:
         named = [trial.controller, *(_strings([v for _, v in trial.case]))]
         digests = {text: digest for text in named if (digest := _file_digest(text, cache)) is not None}
         blob = base + json.dumps(digests, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-    return fingerprint
+    # Files are read now, once: the fingerprints are those of the files as the run starts.
+    known = {trial.key: compute(trial) for trial in trials}
+    return lambda trial: known.get(trial.key) or compute(trial)
 
 
 def _hashable(value: Any) -> bool:
