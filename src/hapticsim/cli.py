@@ -133,8 +133,16 @@ def _dispatch(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
             check_output_file("--out", args.out)
         return calibrate_command(args)
     if args.command == "tune":
+        for option, path in (("--out", getattr(args, "out", None)), ("--rerun", getattr(args, "rerun", None)),
+                             ("--session", getattr(args, "session", None))):
+            if path:
+                check_output_file(option, path)
         return tune_command(args)
     if args.command == "train":
+        for option, path in (("--out", getattr(args, "out", None)), ("--data-out", getattr(args, "data_out", None)),
+                             ("--rerun", getattr(args, "rerun", None))):
+            if path:
+                check_output_file(option, path)
         return train_command(args)
     parser.error(f"unknown command {args.command!r}")
     return EXIT_USAGE

@@ -322,6 +322,10 @@ def run_trials(
         records: list[dict] = []
 
         def finish(trial, result, error, wall_s):
+            with deferred():  # a stop signal must not land inside tqdm's or Rerun's locks
+                _finish(trial, result, error, wall_s)
+
+        def _finish(trial, result, error, wall_s):
             record = _record(trial, result, error, wall_s)
             if fingerprint is not None:
                 record["fingerprint"] = fingerprint(trial)
@@ -362,16 +366,21 @@ def _run_pool(todo: Sequence[Trial], trial_fn, want_signals: bool, jobs: int, fi
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=ignore_in_worker)
     clean = False
     try:
-        pending = {pool.submit(_run_one, trial_fn, t, want_signals) for t in todo}
+        # The executor's own locks must never be cut by a signal (a condition left acquired
+        # hangs its manager thread, and the shutdown after it): the signal waits for the
+        # end of each short, deferred wait instead.
+        with deferred():
+            pending = {pool.submit(_run_one, trial_fn, t, want_signals) for t in todo}
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                try:
-                    outcome = future.result()
-                except BrokenProcessPool:
-                    raise RuntimeError("a worker process died (killed, or out of memory); finished "
-                                       "trials are kept, run again with --resume") from None
-                finish(*outcome)
+            with deferred():  # a signal lands after the trials that finished are written
+                finished, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    try:
+                        outcome = future.result()
+                    except BrokenProcessPool:
+                        raise RuntimeError("a worker process died (killed, or out of memory); finished "
+                                           "trials are kept, run again with --resume") from None
+                    finish(*outcome)
         clean = True
     finally:
         with deferred():

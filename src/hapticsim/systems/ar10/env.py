@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from typing import Any
 
 import gymnasium as gym
@@ -11,6 +13,7 @@ from gymnasium import spaces
 from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.errors import ConfigError
+from hapticsim.validation import render_size
 
 ROLES = ("force_controller", "person")
 BACKENDS = ("sim",)
@@ -94,14 +97,20 @@ class Ar10TripodEnv(gym.Env):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if not (np.isfinite(max_gain) and max_gain > 0):
             raise ConfigError(f"max_gain must be > 0, got {max_gain}")
+        if isinstance(drop_penalty, bool) or not (isinstance(drop_penalty, (int, float))
+                                                   and math.isfinite(drop_penalty) and drop_penalty >= 0):
+            raise ConfigError(f"drop_penalty must be a finite number >= 0, got {drop_penalty!r}")
+        self._size = render_size(width, height)
         params = Ar10TaskParams(targets_n=tuple(float(t) for t in targets),
                                 round_duration_s=float(round_duration_s), finger_reference=finger_reference)
         self.task = Ar10TripodTask(object, user=user, controller=controller, params=params)
+        if role == "person" and getattr(self.task.controller, "drives_sigma", False):
+            raise ConfigError(f"role='person' gives the agent sigma_input, but controller {controller!r} drives "
+                              "sigma_input itself (autonomous); use a gain-scheduling controller (e.g. 'fuzzy')")
         self.role = role
         self.max_gain = float(max_gain)
         self.drop_penalty = float(drop_penalty)
         self.render_mode = render_mode
-        self._size = (height, width)
         self._renderer = None
         n_act = 3 if role == "force_controller" else 1
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)

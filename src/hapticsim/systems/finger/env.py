@@ -12,6 +12,7 @@ from gymnasium import spaces
 
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS, ExplorationController
 from hapticsim.errors import ConfigError
+from hapticsim.validation import render_size
 from hapticsim.recording import EpisodeRecording
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES, FingerMujocoPlant, JointServoParams
 from hapticsim.systems.finger.task import (K_MAX, MAX_TARGET_FORCE_N, OBS_HIGH, OBS_LOW, STEP_RANGE_MM,
@@ -146,7 +147,7 @@ class FingerExploreEnv(gym.Env):
         self.max_steps = max_steps
         self.leave_penalty = float(leave_penalty)
         self.render_mode = render_mode
-        self._size = (height, width)
+        self._size = render_size(width, height)
         servo = JointServoParams(time_constant_s=float(servo_time_constant_s), integral_gain_per_s=float(servo_ki))
         self.plant = FingerMujocoPlant(object, control_dt_s=0.01, stage_mode=stage, servo=servo)
         self.task = ExplorationTask(self.plant, params)

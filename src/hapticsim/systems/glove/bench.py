@@ -272,8 +272,8 @@ def check_assist_options(grasps: list[str], impairments: list[float], episode_s:
     for value in impairments:
         if not (math.isfinite(value) and 0.0 <= value < 1.0):
             raise ConfigError(f"impairment {value} is out of range; valid: [0, 1)")
-    if not (math.isfinite(episode_s) and episode_s >= 0.1):
-        raise ConfigError(f"--episode must be >= 0.1 s, got {episode_s}")
+    if not (math.isfinite(episode_s) and 0.1 <= episode_s <= 3600.0):
+        raise ConfigError(f"--episode must be in [0.1, 3600] s, got {episode_s}")
     if not (math.isfinite(completion_tol_deg) and completion_tol_deg > 0):
         raise ConfigError(f"--completion-tol must be > 0 deg, got {completion_tol_deg}")
 

@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hapticsim.errors import ConfigError
+from hapticsim.validation import render_size
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer, WearerParams
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.recording import EpisodeRecording
@@ -118,7 +119,7 @@ class RmlGloveEnv(gym.Env):
         self.loop = GloveAssistLoop(self.plant, make_glove_predictor() if self.observe_prediction else None)
         self.max_steps = int(round(episode_s / self.plant.control_dt_s))
         self.render_mode = render_mode
-        self._size = (height, width)
+        self._size = render_size(width, height)
         self._renderer = None
         self.recording = EpisodeRecording(recording, "glove", {k: GLOVE_DIGITS for k in (
             "mcp_rad", "target_rad", "sea_rad", "motor_rad")})  # fmt: skip
