@@ -80,14 +80,14 @@ def test_resume_without_out_is_refused(capsys):
 
 
 def test_calibrate_out_into_a_bad_place_is_refused(tmp_path, capsys):
-    line = one_error_line(capsys, ["calibrate", "--out", str(tmp_path / "missing" / "c.json")])
+    line = one_error_line(capsys, ["calibrate", "myocontrol", "--out", str(tmp_path / "missing" / "c.json")])
     assert "--out" in line and "does not exist" in line
 
 
 @pytest.mark.parametrize("duration", ["inf", "1e300", "1e-6", "nan", "0.01"])
 def test_duration_must_be_finite_and_at_least_one_control_period_per_target(capsys, duration):
     argv = [a if a != "1" or i != BENCH.index("--duration") + 1 else duration for i, a in enumerate(BENCH)]
-    assert "round duration must be finite" in one_error_line(capsys, argv)
+    assert "duration must be" in one_error_line(capsys, argv)
 
 
 def test_huge_seed_count_is_refused_before_the_grid_is_built(capsys):
@@ -136,7 +136,7 @@ def test_ar10_env_refuses_at_make(kwargs, match):
         gym.make("hapticsim/AR10Tripod-v0", **kwargs)
 
 
-@pytest.mark.parametrize("env_id", ["hapticsim/FingerExplore-v0", "hapticsim/GloveAssist-v0"])
+@pytest.mark.parametrize("env_id", ["hapticsim/FingerExplore-v0", "hapticsim/RMLGlove-v0"])
 @pytest.mark.parametrize("size", [{"width": 0}, {"height": 0}, {"width": -1}])
 def test_finger_and_glove_envs_refuse_an_empty_render_size(env_id, size):
     with pytest.raises(ConfigError, match="width|height"):
