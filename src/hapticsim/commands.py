@@ -231,6 +231,9 @@ def tune_command(args: argparse.Namespace, evaluate: Callable[[np.ndarray, int],
         session = load_session(session_path)
         session = GlispSession(tune_config_from_args(args, session.config), session.optimizer,
                                session.params_type, session.history, session.source_state)
+        if session.config.queries < session.optimizer.n_queries:
+            raise ConfigError(f"--queries {session.config.queries} is fewer than the {session.optimizer.n_queries} "
+                              f"answers already in {session_path}; give at least {session.optimizer.n_queries}")
         print(f"resuming {session_path}: {session.optimizer.n_queries} of {session.config.queries} "
               "queries answered")
     else:

@@ -9,15 +9,18 @@ whose message names the file, the field and what was expected, e.g.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import types
+import typing
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from hapticsim.errors import ConfigError
 
 __all__ = ["LoadError", "Where", "expect_int", "expect_keys", "expect_mapping", "expect_number",
-           "expect_numbers", "expect_str", "read_json", "render_size"]
+           "expect_numbers", "expect_str", "read_json", "render_size", "typed_fields"]
 
 #: Largest magnitude a loaded parameter may have: finite but absurd values (1e308) overflow
 #: in the first trial, so they are refused at the edge.
@@ -124,3 +127,48 @@ def render_size(width: Any, height: Any) -> tuple[int, int]:
     """(height, width) of an env's rgb_array frames: integers in [1, 8192]."""
     where = Where("argument")
     return expect_int(where, height, "height", 1, 8192), expect_int(where, width, "width", 1, 8192)
+
+
+def typed_fields(where: Where, cls: type, data: Any, field_prefix: str = "") -> dict[str, Any]:
+    """The fields of dataclass `cls` in the JSON object `data`, each checked against its type.
+
+    Understands the annotations our parameter dataclasses use: float, int, bool, str,
+    ``tuple[float, ...]``, ``tuple[tuple[str, ...], ...]`` and ``X | None``. Unknown keys
+    are refused; missing ones are left to the dataclass's defaults. The returned values
+    are plain (tuples for lists), ready for ``cls(**values)``.
+    """
+    data = expect_mapping(where, data, field_prefix.rstrip(".") or None)
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    expect_keys(where, data, names, field_prefix.rstrip(".") or None)
+    return {name: _typed(where, hints[name], value, field_prefix + name) for name, value in data.items()}
+
+
+def _typed(where: Where, hint: Any, value: Any, field: str) -> Any:
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        return _typed(where, inner, value, field)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise where.error(field, "true or false", value)
+        return value
+    if hint is float:
+        return expect_number(where, value, field)
+    if hint is int:
+        return expect_int(where, value, field, -(10**9), 10**9)
+    if hint is str:
+        return expect_str(where, value, field)
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
+            raise where.error(field, f"a list of {_name(args[0])}", value)
+        return tuple(_typed(where, args[0], item, f"{field}[{i}]") for i, item in enumerate(value))
+    raise TypeError(f"typed_fields does not know the annotation {hint!r} of {field}")  # a bug of ours
+
+
+def _name(hint: Any) -> str:
+    if typing.get_origin(hint) is tuple:
+        return f"lists of {_name(typing.get_args(hint)[0])}"
+    return {float: "numbers", int: "integers", str: "strings", bool: "booleans"}.get(hint, str(hint))

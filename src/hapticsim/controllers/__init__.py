@@ -8,7 +8,6 @@ parameters ("heuristic:PATH.json" holds HeuristicParams, "fuzzy:PATH.json" Fuzzy
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +28,7 @@ from hapticsim.controllers.fuzzy import (
 from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams, heuristic_gain
 from hapticsim.controllers.nn import NnForceController, NnModel
 from hapticsim.controllers.pid import PidGains, PidGainScheduler, PidLaw, PidSigmaController
+from hapticsim.validation import LoadError, Where, read_json, typed_fields
 from hapticsim.controllers.synergy import (
     FINGER_JOINTS,
     JOINT_NAMES,
@@ -82,7 +82,7 @@ FORCE_CONTROLLERS: dict[str, _Entry] = {
 
 def make_force_controller(spec: str, dt_s: float) -> ForceController:
     """Build a controller from "name" or "name:PATH" (see the module docstring)."""
-    name, _, path = spec.partition(":")
+    name, colon, path = spec.partition(":")
     entry = FORCE_CONTROLLERS.get(name)
     if entry is None:
         loadable = [f"{n}:{e.file_hint}" for n, e in FORCE_CONTROLLERS.items() if e.loads_files]
@@ -90,6 +90,9 @@ def make_force_controller(spec: str, dt_s: float) -> ForceController:
             f"unknown force controller {spec!r}; valid: {sorted(FORCE_CONTROLLERS)} or {loadable}"
         )
     params = None
+    if colon and not path.strip():
+        raise LoadError(f"force controller spec {spec!r} has an empty path; give {name}:{entry.file_hint} "
+                        f"or {name!r} alone for the defaults")
     if path:
         if not entry.loads_files:
             raise ValueError(f"force controller {name!r} takes no parameter file, got {spec!r}")
@@ -99,5 +102,19 @@ def make_force_controller(spec: str, dt_s: float) -> ForceController:
         if entry.params_from_file is not None:
             params = entry.params_from_file(file)
         else:
-            params = entry.params_from_dict(json.loads(file.read_text()))
+            params = load_params(file, entry.params_from_dict)
     return entry.build(params, dt_s)
+
+
+def load_params(file: Path, from_dict: Callable[[dict[str, Any]], Any]) -> Any:
+    """A parameter dataclass from a JSON file, every field checked by type first (`typed_fields`).
+
+    `from_dict` is the dataclass's classmethod; its own checks (ordering, ranges) then run,
+    and any error names the file.
+    """
+    where = Where(file)
+    values = typed_fields(where, from_dict.__self__, read_json(file))
+    try:
+        return from_dict(values)
+    except (TypeError, ValueError) as exc:
+        raise LoadError(f"{file}: {exc}") from None

@@ -43,6 +43,7 @@ from tqdm import tqdm
 from hapticsim._version import __version__
 from hapticsim.controllers.base import tripod_inputs
 from hapticsim.controllers.nn_dataset import NN_INPUTS, NN_OUTPUTS, NnDataset, save_npz_atomic
+from hapticsim.validation import MAX_MAGNITUDE, LoadError
 
 if TYPE_CHECKING:  # pragma: no cover
     import torch
@@ -226,16 +227,16 @@ class NnModel:
 
     @classmethod
     def load(cls, path: str | Path) -> NnModel:
-        """Read a model file; ValueError names the file and what is wrong with it."""
+        """Read a model file; LoadError (a ValueError) names the file and what is wrong with it."""
         path = Path(path)
         where = f"NN model file {str(path)!r}"
         if not path.is_file():
-            raise ValueError(f"{where} does not exist")
+            raise LoadError(f"{where} does not exist")
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {name: data[name] for name in data.files}
         except Exception as exc:  # zipfile/pickle/format errors all mean "not a model file"
-            raise ValueError(f"{where} is not a readable .npz file: {exc}") from None
+            raise LoadError(f"{where} is not a readable .npz file: {exc}") from None
         missing = [name for name in (*_ARRAY_SHAPES, "metadata") if name not in arrays]
         if missing:
             kinds = []
@@ -247,19 +248,19 @@ class NnModel:
                 kinds.append("gain range")
             if "metadata" in missing:
                 kinds.append("metadata")
-            raise ValueError(
+            raise LoadError(
                 f"{where} lacks {' and '.join(kinds)}: missing arrays {missing}; "
                 f"a model file holds {sorted((*_ARRAY_SHAPES, 'metadata'))}"
             )
         try:
             metadata = json.loads(str(arrays["metadata"][()]))
-        except (json.JSONDecodeError, TypeError, ValueError, IndexError) as exc:
-            raise ValueError(f"{where}: metadata is not a JSON string: {exc}") from None
+        except (json.JSONDecodeError, TypeError, ValueError, IndexError, RecursionError) as exc:
+            raise LoadError(f"{where}: metadata is not a JSON string: {exc}") from None
         if not isinstance(metadata, dict):
-            raise ValueError(f"{where}: metadata must be a JSON object, got {type(metadata).__name__}")
+            raise LoadError(f"{where}: metadata must be a JSON object, got {type(metadata).__name__}")
         errors = _metadata_errors(metadata) + _model_errors({n: arrays[n] for n in _ARRAY_SHAPES})
         if errors:
-            raise ValueError(f"{where} is not a valid model of Table I: " + "; ".join(errors))
+            raise LoadError(f"{where} is not a valid model of Table I: " + "; ".join(errors))
         return cls(**{n: arrays[n] for n in _ARRAY_SHAPES}, metadata=metadata)
 
     # ----- torch -------------------------------------------------------------------------
@@ -288,6 +289,8 @@ def _model_errors(arrays: Mapping[str, Any]) -> list[str]:
                           f"(Table I: {' -> '.join(map(str, LAYER_SIZES))})")
         elif not np.all(np.isfinite(array)):
             errors.append(f"{name} has non-finite entries")
+        elif np.any(np.abs(array) > MAX_MAGNITUDE):  # finite but absurd: overflows in the first trial
+            errors.append(f"{name} has entries beyond +-{MAX_MAGNITUDE:g}")
     if errors:
         return errors
     if np.any(np.asarray(arrays["x_scale"]) <= 0) or np.any(np.asarray(arrays["y_scale"]) <= 0):

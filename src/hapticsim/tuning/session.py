@@ -14,6 +14,7 @@ AR10's config, round cost and `hapticsim tune glisp`.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -28,6 +29,8 @@ import numpy as np
 from hapticsim.errors import ConfigError
 from hapticsim.recording import Recorder, SignalBuffer
 from hapticsim.tuning.glisp import GlispOptimizer, GlispSettings
+from hapticsim.validation import (LoadError, Where, expect_int, expect_mapping, expect_numbers, read_json,
+                                  typed_fields)
 
 __all__ = [
     "SessionConfig",
@@ -126,23 +129,32 @@ class GlispSession:
         path = Path(path)
         if not path.is_file():
             raise ConfigError(f"session file {str(path)!r} does not exist (drop --resume to start one)")
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"session file {str(path)!r} is not valid JSON: {exc}") from None
+        where = Where(f"session file {str(path)!r}")
+        data = read_json(path)
         if not isinstance(data, dict) or data.get("kind") != SESSION_KIND:
-            raise ConfigError(f"{str(path)!r} is not a GLISp tuning session (kind {SESSION_KIND!r})")
+            raise LoadError(f"{str(path)!r} is not a GLISp tuning session (kind {SESSION_KIND!r})")
         if data.get("schema") != SESSION_SCHEMA:
-            raise ConfigError(f"session schema {data.get('schema')!r} is not supported (this is {SESSION_SCHEMA})")
+            raise LoadError(f"session schema {data.get('schema')!r} is not supported (this is {SESSION_SCHEMA})")
+        for name in ("config", "optimizer"):
+            if name not in data:
+                raise where.error(name, "a JSON object", "nothing (the field is missing)")
+        history = data.get("history", [])
+        if not isinstance(history, list) or not all(isinstance(entry, dict) for entry in history):
+            raise where.error("history", "a list of JSON objects", history)
+        source = data.get("source", {})
+        expect_mapping(where, source, "source")
+        _check_optimizer_state(where, data["optimizer"], len(params_type.bounds()[0]))
         try:
-            config = config_type.from_dict(data["config"])
+            raw_config = (typed_fields(where, config_type, data["config"], "config.")
+                          if dataclasses.is_dataclass(config_type) else expect_mapping(where, data["config"], "config"))
+            config = config_type.from_dict(dict(raw_config))
             optimizer = GlispOptimizer.from_dict(data["optimizer"], repair=params_type.repair,
                                                  feasible=params_type.is_valid)
         except KeyError as exc:
-            raise ConfigError(f"session file {str(path)!r} lacks {exc}") from None
-        except ValueError as exc:
-            raise ConfigError(f"session file {str(path)!r}: {exc}") from None
-        return cls(config, optimizer, params_type, list(data.get("history", [])), dict(data.get("source", {})))
+            raise LoadError(f"session file {str(path)!r} lacks {exc}") from None
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise LoadError(f"session file {str(path)!r}: {exc}") from None
+        return cls(config, optimizer, params_type, list(history), dict(source))
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -172,6 +184,32 @@ class GlispSession:
 
     def best_params(self) -> TunableParams:
         return self.params_type.from_vector(self.optimizer.best)
+
+
+def _check_optimizer_state(where: Where, state: Any, dim: int) -> None:
+    """The shapes and types of a saved `GlispOptimizer` (its own checks then test consistency)."""
+    state = expect_mapping(where, state, "optimizer")
+    for name in ("settings", "lower", "upper", "samples", "design_scaled", "preferences", "best_index", "rng"):
+        if name not in state:
+            raise where.error(f"optimizer.{name}", "a value", "nothing (the field is missing)")
+    typed_fields(where, GlispSettings, state["settings"], "optimizer.settings.")
+    expect_numbers(where, state["lower"], "optimizer.lower", dim)
+    expect_numbers(where, state["upper"], "optimizer.upper", dim)
+    for name in ("samples", "design_scaled"):
+        rows = state[name]
+        if not isinstance(rows, list) or not rows:
+            raise where.error(f"optimizer.{name}", f"a non-empty list of lists of {dim} finite numbers", rows)
+        for k, row in enumerate(rows):
+            expect_numbers(where, row, f"optimizer.{name}[{k}]", dim)
+    prefs = state["preferences"]
+    if not isinstance(prefs, list) or not all(
+            isinstance(p, list) and len(p) == 3 and all(isinstance(v, int) and not isinstance(v, bool) for v in p)
+            for p in prefs):
+        raise where.error("optimizer.preferences", "a list of [sample, rival, label] integer triples", prefs)
+    expect_int(where, state["best_index"], "optimizer.best_index", 0, 10**6)
+    rng = expect_mapping(where, state["rng"], "optimizer.rng")
+    if not isinstance(rng.get("bit_generator"), str) or not isinstance(rng.get("state"), dict):
+        raise where.error("optimizer.rng", "a numpy bit generator state", rng)
 
 
 def format_cost(cost: float | None) -> str:
