@@ -122,11 +122,6 @@ def deferred() -> Iterator[None]:
         raise Interrupted(state.signum)
 
 
-def stop_requested() -> int | None:
-    """The signal that asked this process to stop, or None."""
-    return _state.signum if _state is not None else None
-
-
 def ignore_in_worker() -> None:
     """Signal set-up for a worker process (a `ProcessPoolExecutor` initializer)."""
     global _state

@@ -3,8 +3,10 @@
 A benchmark is a list of `Trial`s (controller x case x seed) and a picklable function
 that runs one and returns a `TrialResult`. `run_trials` runs them in a process pool,
 appends one JSON line per finished trial to the results file (flushed and fsynced, so
-Ctrl-C or a crash loses no finished trial), skips trials already in the file when
-resuming, and shows a progress bar. Signals a trial returns go to the Rerun recorder
+a stop signal or a crash loses no finished trial), holds the file under an exclusive
+lock, skips trials already in the file when resuming (same key and same fingerprint,
+see `hapticsim.bench.fingerprint`), and shows a progress bar. On a stop signal no
+worker is left running (`hapticsim.stopping`). Signals a trial returns go to the Rerun recorder
 in the parent process, so there is one recording for the whole run. A caller that needs
 more than metrics from each trial (e.g. the rows of a training data set) passes
 `on_result`, which receives each finished trial's `TrialResult` in the parent process.
