@@ -75,6 +75,12 @@ def test_figure_without_suffix_is_the_png_savefig_writes(tmp_path):
     assert figure_path("--figure", tmp_path / "fig.pdf") == tmp_path / "fig.pdf"
 
 
+def test_glove_figures_folder_that_is_a_file_is_refused(tmp_path, capsys):
+    (tmp_path / "f").write_text("")
+    line = one_error_line(capsys, ["bench", "glove", "--parts", "hust", "--figures", str(tmp_path / "f")])
+    assert "--figures" in line and "is not a folder" in line
+
+
 def test_resume_without_out_is_refused(capsys):
     assert "--resume needs --out" in one_error_line(capsys, BENCH + ["--resume"])
 

@@ -15,7 +15,7 @@ import sys
 from typing import Callable, Sequence
 
 from hapticsim._version import __version__
-from hapticsim.bench.options import check_output_file, figure_path, positive_int
+from hapticsim.bench.options import check_output_file, check_output_folder, figure_path, positive_int
 from hapticsim.bench.fingerprint import trial_fingerprints
 from hapticsim.bench.runner import run_trials
 from hapticsim.commands import (add_calibrate_arguments, add_train_arguments, add_tune_arguments,
@@ -89,6 +89,8 @@ def check_outputs(args: argparse.Namespace) -> None:
         check_output_file("--rerun", args.rerun)
     if getattr(args, "figure", None):
         args.figure = str(figure_path("--figure", args.figure))
+    if getattr(args, "figures", None):
+        check_output_folder("--figures", args.figures)
 
 
 def _run_bench(args: argparse.Namespace) -> int:

@@ -9,7 +9,7 @@ from typing import Any, Callable
 
 from hapticsim.errors import ConfigError
 
-__all__ = ["check_output_file", "csv_list", "figure_path", "positive_int"]
+__all__ = ["check_output_file", "check_output_folder", "csv_list", "figure_path", "positive_int"]
 
 
 def positive_int(text: str) -> int:
@@ -79,3 +79,16 @@ def figure_path(option: str, path: str | Path) -> Path:
                           f"valid: {', '.join(sorted(formats))}")
     return check_output_file(option, path)
 
+
+
+def check_output_folder(option: str, path: str | Path) -> Path:
+    """`path` as a folder outputs can go into (existing, or creatable in a writable folder)."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise ConfigError(f"{option} {str(path)!r} exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise ConfigError(f"{option} {str(path)!r} is not writable")
+        return path
+    check_output_file(option, path)  # a new folder: its parent must exist and be writable
+    return path
