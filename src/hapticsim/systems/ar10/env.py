@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from hapticsim.recording import EpisodeRecording
 from hapticsim.replay import END_OF_RECORDING
 from hapticsim.systems.ar10.frames import TRIPOD_FINGERS
 from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
+from hapticsim.validation import render_size
 
 ROLES = ("force_controller", "person")
 BACKENDS = ("sim", "replay")
@@ -118,6 +120,10 @@ class Ar10TripodEnv(gym.Env):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if not (np.isfinite(max_gain) and max_gain > 0):
             raise ConfigError(f"max_gain must be > 0, got {max_gain}")
+        if isinstance(drop_penalty, bool) or not (isinstance(drop_penalty, (int, float))
+                                                   and math.isfinite(drop_penalty) and drop_penalty >= 0):
+            raise ConfigError(f"drop_penalty must be a finite number >= 0, got {drop_penalty!r}")
+        self._size = render_size(width, height)
         if backend == "replay":
             if stream is None:
                 raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
@@ -135,11 +141,13 @@ class Ar10TripodEnv(gym.Env):
         self._episode = -1
         labels = {"force_n": TRIPOD_FINGERS, "gains": TRIPOD_FINGERS}
         self._recording = EpisodeRecording(recording, "ar10", labels)
+        if role == "person" and getattr(self.task.controller, "drives_sigma", False):
+            raise ConfigError(f"role='person' gives the agent sigma_input, but controller {controller!r} drives "
+                              "sigma_input itself (autonomous); use a gain-scheduling controller (e.g. 'fuzzy')")
         self.role = role
         self.max_gain = float(max_gain)
         self.drop_penalty = float(drop_penalty)
         self.render_mode = render_mode
-        self._size = (height, width)
         self._renderer = None
         n_act = 3 if role == "force_controller" else 1
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
