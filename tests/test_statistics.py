@@ -146,3 +146,34 @@ def test_ar10_summary_prints_paired_tables_overall_and_per_user():
     assert "| no " in lines["fuzzy - nn"]  # no true difference (seeded noise: p = 0.11)
     assert sum(line.startswith("| elderly ") for line in text.splitlines()) == 3
     assert summarize_ar10_statistics(_records({"fuzzy": 0.05})) == ""
+
+
+def test_finger_summary_pairs_adaptive_with_fixed_and_fuzzy_with_the_bulb_tuned_pid():
+    from hapticsim.systems.finger.bench import (ADAPTIVE, ADAPTIVE_TARGET_N, FIG5_TEST_OBJECT, FIG5_TRAIN_OBJECT,
+                                                FIXED, summarize_finger_statistics)
+    from hapticsim.systems.finger.specs import ForceLawSpec, parse_force_law
+
+    rng = np.random.default_rng(3)
+    records = []
+    for k, obj in enumerate(("bulb", "cup", "sponge", "spring", "bottle", "smooth_plate", "convex_pattern", "cube")):
+        base = 0.05 + 0.005 * k
+        for controller, factor in ((FIXED, 1.0), (ADAPTIVE, 0.8)):  # adaptive: 20 % lower SD everywhere
+            sd = base * factor + rng.normal(0, 0.001)
+            records.append({"status": "ok", "controller": controller, "seed": 0,
+                            "case": {"part": "session", "object": obj, "target": ADAPTIVE_TARGET_N},
+                            "metrics": {"sd_force_n": sd, "mse_n2": sd ** 2}})
+    fuzzy, good, bad = (str(ForceLawSpec("fuzzy")), str(parse_force_law("pid:2/2/0.01")),
+                        str(parse_force_law("pid:1/1/0")))
+    for seed in range(3):
+        for controller, train_mse, test_sd in ((fuzzy, 0.006, 0.09), (good, 0.005, 0.11), (bad, 0.02, 0.2)):
+            for obj, sd in ((FIG5_TRAIN_OBJECT, np.sqrt(train_mse)), (FIG5_TEST_OBJECT, test_sd)):
+                records.append({"status": "ok", "controller": controller, "seed": seed,
+                                "case": {"part": "fig5", "object": obj},
+                                "metrics": {"sd_force_n": sd + 0.003 * seed, "mse_n2": (sd + 0.003 * seed) ** 2,
+                                            "valid": 1.0}})
+    text = summarize_finger_statistics(records)
+    rows = [line for line in text.splitlines() if line.startswith("| sd_force_n")]
+    assert "adaptive - fixed" in rows[0] and "| 8 " in rows[0] and "| yes " in rows[0]
+    assert f"fuzzy - {good}" in rows[1] and "| 3 " in rows[1]
+    assert "| no " in rows[1]  # 3 pairs: the exact Wilcoxon test cannot reach 0.05 (smallest p 0.25)
+    assert bad not in text and text.count("Power:") == 2

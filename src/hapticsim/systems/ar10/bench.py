@@ -312,6 +312,48 @@ def summarize_ar10(records: list[dict]) -> str:
                              f"{sum(bool(r['metrics'].get('dropped')) for r in recs)}/{len(recs)}"])
             parts.append(format_table(["controller", factor, "RMSE [N]", "time in band", "drops"], rows,
                                       title=f"\nPer {factor}"))
+    parts.append(summarize_ar10_statistics(records))
+    return "\n".join(parts)
+
+
+def _held(record: dict) -> bool:
+    return not record["metrics"].get("dropped")
+
+
+def summarize_ar10_statistics(records: list[dict]) -> str:
+    """Paired comparisons of RMSE |f_T| for every pair of controllers, overall and per user.
+
+    Pairs: the same object, user, finger reference, targets, duration and seed; a pair
+    where either trial dropped the object is left out (its RMSE covers a shorter round).
+    Statistics and the power estimate: `hapticsim.bench.statistics`.
+    """
+    from hapticsim.bench.statistics import compare_controllers, format_comparisons, seeds_for_effect
+
+    ok = [r for r in records if r.get("status") == "ok"]
+    controllers = list(dict.fromkeys(r["controller"] for r in ok))
+    if len(controllers) < 2:
+        return ""
+    overall = compare_controllers(ok, "rmse_n", keep=_held, controllers=controllers)
+    parts = [format_comparisons(overall, "N", title=(
+        "\nPaired comparisons of RMSE |f_T| [N], A - B (same object, user, finger reference, targets and seed; "
+        "pairs where either dropped the object left out); 95 % bootstrap CI (10,000 resamples, seed 0), "
+        "two-sided Wilcoxon signed-rank p"))]
+    users = list(dict.fromkeys(r["case"]["user"] for r in ok))
+    rows_users, per_user = [], []
+    for user in users:
+        comparisons = compare_controllers([r for r in ok if r["case"]["user"] == user], "rmse_n", keep=_held,
+                                          controllers=controllers)
+        per_user += comparisons
+        rows_users += [user] * len(comparisons)
+    if len(users) > 1 or per_user:
+        parts.append(format_comparisons(per_user, "N", title="\nPer user", extra=[("user", rows_users)]))
+    cells = len({tuple(sorted((k, repr(v)) for k, v in r["case"].items())) for r in ok})
+    seeds = len({r["seed"] for r in ok})
+    needed = seeds_for_effect(overall, cells)
+    if needed:
+        parts.append(f"Power: a 10 % RMSE difference (of the pair's mean) is detected with power 0.8 at "
+                     f"p < 0.05 by every pair above with {needed} seed(s) per cell ({cells} cells: "
+                     f"{cells * needed} pairs); this run used {seeds}.")
     return "\n".join(parts)
 
 

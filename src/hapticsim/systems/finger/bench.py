@@ -29,6 +29,7 @@ period-to-period contact-point jitter that the per-period sum counts as distance
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +39,7 @@ import numpy as np
 from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
+from hapticsim.bench.statistics import compare_controllers, format_comparisons, seeds_for_effect
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
 from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
@@ -487,9 +489,57 @@ def summarize_table6(records) -> str:
     return "\n".join(parts)
 
 
+def _renamed(comparisons, names: dict[str, str]):
+    return [dataclasses.replace(c, a=names.get(c.a, c.a), b=names.get(c.b, c.b)) for c in comparisons]
+
+
+def summarize_finger_statistics(records) -> str:
+    """Paired comparisons: adaptive vs fixed FIS (pairs: object, seed) and, in Fig. 5, fuzzy
+    vs the bulb-tuned PID on plate no. 25 (pairs: seed), of the force SD [N] and MSE [N^2].
+
+    Statistics and the power estimate: `hapticsim.bench.statistics`; a session's metric is
+    the mean over its valid explorations, a Fig. 5 trial's that of its one exploration.
+    """
+    parts = []
+    sessions = [r for r in _part(records, "session") if r["case"]["target"] == ADAPTIVE_TARGET_N]
+    if {r["controller"] for r in sessions} >= {ADAPTIVE, FIXED}:
+        names = {ADAPTIVE: "adaptive", FIXED: "fixed"}
+        comparisons, labels = [], []
+        for metric in ("sd_force_n", "mse_n2"):
+            comparisons += _renamed(compare_controllers(sessions, metric, controllers=[ADAPTIVE, FIXED]), names)
+            labels.append(metric)
+        n_objects = len({r["case"]["object"] for r in sessions})
+        parts.append(format_comparisons(comparisons, "N or N^2", title=(
+            f"Paired: adaptive - fixed FIS at {ADAPTIVE_TARGET_N} N (pairs: object and seed; session means); "
+            "95 % bootstrap CI (10,000 resamples, seed 0), two-sided Wilcoxon signed-rank p"),
+            extra=[("metric", labels)]) + _power_line(comparisons, n_objects, "object"))
+    best, _ = fig5_selection(records)
+    fig5 = [r for r in _part(records, "fig5") if r["case"]["object"] == FIG5_TEST_OBJECT
+            and r["metrics"].get("valid", 1.0)]
+    fuzzy = str(ForceLawSpec("fuzzy"))
+    if best is not None and {r["controller"] for r in fig5} >= {fuzzy, best}:
+        comparisons, labels = [], []
+        for metric in ("sd_force_n", "mse_n2"):
+            comparisons += _renamed(compare_controllers(fig5, metric, controllers=[fuzzy, best]),
+                                    {fuzzy: "fuzzy"})
+            labels.append(metric)
+        parts.append(format_comparisons(comparisons, "N or N^2", title=(
+            f"\nPaired: Fig. 5, fuzzy - bulb-tuned PID on plate no. 25 at {FIG5_TARGET_N} N (pairs: seed, "
+            "--fig5-seeds)"), extra=[("metric", labels)]) + _power_line(comparisons, 1, "cell"))
+    return "\n".join(parts)
+
+
+def _power_line(comparisons, cells: int, cell: str) -> str:
+    needed = seeds_for_effect(comparisons, cells)
+    if not needed:
+        return ""
+    return (f"\nPower: a 10 % difference (of the pair's mean) is detected with power 0.8 at p < 0.05 with "
+            f"{needed} seed(s) per {cell} ({cells} {cell}(s)); this run has {comparisons[0].n} pairs.")
+
+
 def summarize_finger(records: list[dict]) -> str:
     sections = [summarize_fidelity(records), summarize_table4(records), summarize_adaptive(records),
-                summarize_fig5(records), summarize_table6(records)]
+                summarize_fig5(records), summarize_table6(records), summarize_finger_statistics(records)]
     failed = [r for r in records if r.get("status", "ok") != "ok"]
     if failed:
         sections.append(f"{len(failed)} trial(s) failed")
