@@ -47,7 +47,7 @@ def random_model(seed: int = 0) -> NnModel:
         weights[b] = rng.normal(0, 0.1, sizes[i + 1])
     metadata = {"format": MODEL_FORMAT, "architecture": {"layers": list(sizes), "activation": "relu",
                 "output": "linear", "inputs": ["F_ref", "f_T", "f_I", "f_M"], "outputs": ["K_T", "K_I", "K_M"]},
-                "note": "random"}
+                "note": "random", "envelope": {"reference_n": [-1e9, 1e9]}}
     return NnModel(**weights, x_mean=rng.uniform(0.3, 1.0, 4), x_scale=rng.uniform(0.1, 0.5, 4),
                    y_mean=rng.uniform(0.1, 0.5, 3), y_scale=rng.uniform(0.05, 0.3, 3),
                    gain_min=np.zeros(3), gain_max=np.full(3, 100.0), metadata=metadata)
@@ -240,7 +240,8 @@ def test_inference_does_not_import_torch():
 
 # ----- data generation ------------------------------------------------------------------------
 def test_data_generator_tiny_run(tmp_path):
-    config = NnDataConfig(objects=("sphere",), users=("typical",), seeds=(0,), round_duration_s=3.0)
+    config = NnDataConfig(objects=("sphere",), users=("typical",), target_sets=((0.8, 1.0, 1.2),), seeds=(0,),
+                          round_duration_s=3.0)
     data = generate_nn_dataset(config, jobs=1)
     assert data.x.shape[1] == 4 and data.y.shape == (data.n_samples, 3) and data.n_samples > 150
     assert int(data.in_round.sum()) == 150  # 3 s at 50 Hz
@@ -262,7 +263,8 @@ def test_data_set_through_the_runner_equals_the_trials_run_one_by_one():
     """`generate_nn_dataset` runs its trials through `bench.runner.run_trials`; whatever the
     number of jobs, the samples are those of `run_data_trial` over `config.trials()`, in order
     (what the generator did before it used the runner)."""
-    config = NnDataConfig(objects=("sphere", "cube"), users=("typical",), seeds=(3, 4), round_duration_s=1.0)
+    config = NnDataConfig(objects=("sphere", "cube"), users=("typical",), target_sets=((0.8, 1.0, 1.2),),
+                          seeds=(3, 4), round_duration_s=1.0)
     runs = [run_data_trial(config, trial) for trial in config.trials()]
     rows = np.concatenate([r[0] for r in runs])
     for jobs in (1, 2):

@@ -75,6 +75,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--users", type=csv_list(str), default=None,
                         help="user presets, comma-separated (default: typical,elderly,novice)")
     parser.add_argument("--duration", type=float, default=None, help="round duration [s] (default: 30)")
+    parser.add_argument("--target-sets", type=_target_sets, default=None, metavar="F,F,F;F,F,F",
+                        help="force staircases [N] when generating, ';' between rounds (default: five "
+                             "spanning 0.5-12 N, the model's envelope; see NnDataConfig)")
     parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help="parallel trials when generating (default: all cores)")
     parser.add_argument("--epochs", type=positive_int, default=defaults.epochs,
@@ -87,6 +90,17 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                              "regenerated with --out src/hapticsim/data/nn_default.npz)")
     _add_rerun_option(parser, "the train and test loss per epoch (entities train/nn/*)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+
+
+def _target_sets(text: str) -> tuple[tuple[float, ...], ...]:
+    """'0.8,1.0,1.2;0.5,0.65,0.8' -> ((0.8, 1.0, 1.2), (0.5, 0.65, 0.8))."""
+    try:
+        sets = tuple(tuple(float(v) for v in part.split(",") if v.strip()) for part in text.split(";"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected force levels like 0.8,1.0,1.2;0.5,0.65,0.8, got {text!r}") from None
+    if not sets or not all(sets):
+        raise argparse.ArgumentTypeError(f"every staircase needs at least one force level, got {text!r}")
+    return sets
 
 
 def data_path_for(model_path: Path) -> Path:
@@ -126,7 +140,7 @@ def train_command(args: argparse.Namespace) -> int:
     config = NnTrainConfig(epochs=args.epochs, seed=args.seed)
     generation = {"--data-out": args.data_out, "--controller": args.controller, "--seeds": args.seeds,
                   "--first-seed": args.first_seed, "--objects": args.objects, "--users": args.users,
-                  "--duration": args.duration}
+                  "--duration": args.duration, "--target-sets": args.target_sets}
     written: list[str] = []
     start_all = time.perf_counter()
     try:
@@ -142,10 +156,12 @@ def train_command(args: argparse.Namespace) -> int:
                 controller=args.controller or "fuzzy", n_seeds=args.seeds or 2,
                 first_seed=1000 if args.first_seed is None else args.first_seed,
                 objects=args.objects, users=args.users,
-                round_duration_s=30.0 if args.duration is None else args.duration)
+                round_duration_s=30.0 if args.duration is None else args.duration,
+                target_sets=args.target_sets)
             n_trials = len(data_config.trials())
             print(f"generating data: {n_trials} trials with {data_config.controller} "
-                  f"({len(data_config.objects)} objects x {len(data_config.users)} users x "
+                  f"({len(data_config.objects)} objects x {len(data_config.target_sets)} staircases x "
+                  f"{len(data_config.users)} users x "
                   f"{len(data_config.seeds)} seeds, {data_config.round_duration_s:g} s rounds), {args.jobs} jobs")
             start = time.perf_counter()
             dataset = generate_nn_dataset(data_config, jobs=args.jobs, progress=not args.no_progress)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
@@ -41,7 +42,9 @@ import numpy as np
 from tqdm import tqdm
 
 from hapticsim._version import __version__
-from hapticsim.controllers.base import tripod_inputs
+from hapticsim.controllers.base import ForceController, tripod_inputs
+from hapticsim.controllers.fuzzy import FuzzyController, FuzzyParams
+from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams
 from hapticsim.controllers.nn_dataset import NN_INPUTS, NN_OUTPUTS, NnDataset, save_npz_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -56,6 +59,9 @@ __all__ = [
     "NnModel",
     "NnTrainResult",
     "NnForceController",
+    "NnEnvelopeWarning",
+    "model_envelope",
+    "training_envelope",
     "build_torch_network",
     "default_model_path",
     "train_nn",
@@ -333,6 +339,20 @@ class NnForceController:
     Eq. 10, as in `FuzzyController`); the network is fed that finger's last finite
     reading (0 before any). A non-finite reference is a ValueError.
 
+    Training envelope (`model_envelope`): the F_ref interval of the training data,
+    stored in the model file (metadata ``envelope``; files written before it get the
+    interval of their data's staircases, ``data.target_sets_n``). A network knows
+    nothing outside it (trained on 0.8-1.2 N it dropped the object at 0.5 N and 3 N),
+    so whenever F_ref lies outside, this controller hands the call to its teacher, the
+    controller that produced the training data (``data.controller`` with its saved
+    ``data.controller_params``: fuzzy or heuristic), and warns once per controller
+    (`NnEnvelopeWarning`, one message per envelope and teacher, so Python shows it once
+    per process). The teacher's state is reset each time control passes to it;
+    `fallback_calls` counts its calls. The force inputs are not checked: the data
+    covers free-air closing (0 N) up to each trial's transients (``force_n_min`` /
+    ``force_n_max`` in the envelope, for information). A model without any envelope
+    (hand-made) is used everywhere, with one warning at construction.
+
     Args:
         model: an `NnModel`, a path to a model file, or None for the packaged default.
         dt_s: control period [s] (kept for the protocol; the network is static).
@@ -355,6 +375,17 @@ class NnForceController:
             model = NnModel.load(model)
         self.model = model
         self.dt_s = float(dt_s)
+        self.envelope_n = model_envelope(model)
+        self.teacher: ForceController | None = None
+        if self.envelope_n is None:
+            warnings.warn("NN force controller: the model has no training envelope; F_ref is not checked "
+                          "against it (models from `train nn` store one)", NnEnvelopeWarning, stacklevel=2)
+        else:
+            self.teacher = _teacher(model, self.dt_s)
+        self._teacher_spec = str(model.metadata.get("data", {}).get("controller", "fuzzy"))
+        self._outside = False
+        self._warned = False
+        self.fallback_calls = 0
         # Standardisation folded into the outer layers (exact up to rounding):
         # W1 ((x - m) / s) + b1 = (W1 / s) x + (b1 - (W1 / s) m), and likewise at the output.
         # Each bias is appended to its matrix as a last column and each layer's input
@@ -377,8 +408,31 @@ class NnForceController:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the last finite force readings (used only for non-finite inputs)."""
+        """Forget the last finite force readings (used only for non-finite inputs) and the teacher's state."""
         self._f[:] = 0.0
+        self._outside = False
+        if self.teacher is not None:
+            self.teacher.reset()
+
+    def outside_envelope(self, reference_n: float) -> bool:
+        """Whether F_ref [N] lies outside the training envelope (False without one)."""
+        if self.envelope_n is None:
+            return False
+        low, high = self.envelope_n
+        slack = 1e-9 * max(1.0, abs(high))
+        return not (low - slack <= reference_n <= high + slack)
+
+    def warn_outside(self, references_n) -> bool:
+        """Warn once (`NnEnvelopeWarning`) if any of `references_n` [N] is outside; True if so."""
+        if any(self.outside_envelope(float(r)) for r in references_n):
+            if not self._warned:
+                low, high = self.envelope_n
+                warnings.warn(f"NN force controller: F_ref outside its training envelope [{low:g}, {high:g}] N; "
+                              f"its teacher {self._teacher_spec!r} schedules the gains there",
+                              NnEnvelopeWarning, stacklevel=1)  # one location: shown once per process
+                self._warned = True
+            return True
+        return False
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma] from references and |f| [N], (3,)."""
@@ -386,6 +440,9 @@ class NnForceController:
         f_ref = float(reference[0]) if reference.ndim else float(reference)
         if not math.isfinite(f_ref):
             raise ValueError(f"reference_n must be finite, got {reference.tolist()}")
+        if self.envelope_n is not None and self.outside_envelope(f_ref):
+            return self._teacher_call(reference_n, force_n)
+        self._outside = False
         x, z1, z2, y = self._x, self._z1, self._z2, self._y
         x[0] = f_ref
         finite = math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])
@@ -405,6 +462,53 @@ class NnForceController:
         if not finite:
             gains[~ok] = 0.0
         return gains
+
+    def _teacher_call(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
+        """Outside the envelope: the teacher's gains (its state reset on each hand-over)."""
+        if not self._outside:
+            self.teacher.reset()
+            self._outside = True
+        if not self._warned:
+            self.warn_outside([float(np.asarray(reference_n, dtype=np.float64).flat[0])])
+        self.fallback_calls += 1
+        return np.asarray(self.teacher(reference_n, force_n), dtype=np.float64)
+
+
+class NnEnvelopeWarning(UserWarning):
+    """A learned controller was asked for inputs outside its training envelope."""
+
+
+def model_envelope(model: NnModel) -> tuple[float, float] | None:
+    """F_ref interval [N] the model was trained on: metadata ``envelope.reference_n``, else
+    the span of ``data.target_sets_n`` (files written before envelopes), else None."""
+    envelope = model.metadata.get("envelope")
+    if isinstance(envelope, dict) and "reference_n" in envelope:
+        low, high = (float(v) for v in envelope["reference_n"])
+        return low, high
+    sets = model.metadata.get("data", {}).get("target_sets_n") if isinstance(model.metadata.get("data"), dict) else None
+    levels = [float(t) for targets in sets or () for t in targets]
+    return (min(levels), max(levels)) if levels else None
+
+
+#: Teachers a model can fall back to: the spec's name -> (parameter class, controller class).
+_TEACHERS = {"fuzzy": (FuzzyParams, FuzzyController), "heuristic": (HeuristicParams, HeuristicController)}
+
+
+def _teacher(model: NnModel, dt_s: float) -> ForceController:
+    """The teacher named by the model's data provenance, with its saved parameters."""
+    data = model.metadata.get("data") if isinstance(model.metadata.get("data"), dict) else {}
+    spec = str(data.get("controller", "fuzzy"))
+    name = spec.partition(":")[0]
+    if name not in _TEACHERS:
+        raise ValueError(f"NN model: teacher {spec!r} is not one this controller can fall back to outside its "
+                         f"training envelope; known: {sorted(_TEACHERS)}")
+    params_cls, controller_cls = _TEACHERS[name]
+    saved = data.get("controller_params")
+    if saved is None and spec != name:
+        raise ValueError(f"NN model: teacher {spec!r} loaded parameters, but the model file does not hold them "
+                         "(data.controller_params); the controller cannot fall back to it")
+    params = params_cls.from_dict(saved) if saved is not None else None
+    return controller_cls(params, dt_s)
 
 
 # ----- training -------------------------------------------------------------------------
@@ -547,6 +651,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
                      "n_train": int(n - n_test), "n_test": int(n_test), "torch_version": torch.__version__,
                      "wall_s": round(wall_s, 3)},
         "mse": mse,
+        "envelope": training_envelope(x),
         "data": dataset.provenance,
         "hapticsim_version": __version__,
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -554,6 +659,18 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
     model = NnModel(**weights, x_mean=x_mean, x_scale=x_scale, y_mean=y_mean, y_scale=y_scale,
                     gain_min=gain_min, gain_max=gain_max, metadata=metadata)
     return NnTrainResult(model, history, wall_s)
+
+
+def training_envelope(x: np.ndarray) -> dict[str, Any]:
+    """The inputs a data set covers: F_ref's interval and each finger's force range [N].
+
+    Stored in the model file's metadata as ``envelope``; `NnForceController` hands
+    control to the teacher whenever F_ref leaves ``reference_n`` (see its docstring).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    return {"reference_n": [float(x[:, 0].min()), float(x[:, 0].max())],
+            "force_n_min": x[:, 1:].min(axis=0).tolist(), "force_n_max": x[:, 1:].max(axis=0).tolist(),
+            "outside": "teacher"}
 
 
 def _adam(net: torch.nn.Module, config: NnTrainConfig) -> tuple[torch.optim.Adam, str]:

@@ -198,9 +198,13 @@ class Ar10Bench:
         from hapticsim.human import user_preset
         from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
-        for spec in args.controllers:
-            make_force_controller(spec, 0.02)  # fails early, naming the valid specs
         backend = getattr(args, "backend", "sim")
+        for spec in args.controllers:
+            controller = make_force_controller(spec, 0.02)  # fails early, naming the valid specs
+            if backend == "sim" and hasattr(controller, "warn_outside"):
+                # A learned controller warns here, once, if a target lies outside its training
+                # envelope; the workers fork after this and inherit the warning as shown.
+                controller.warn_outside(args.targets)
         if backend == "replay":
             return self._build_replay(args)
         if getattr(args, "recording", None):

@@ -46,6 +46,7 @@ from hapticsim.systems.ar10.task import FINGER_REFERENCE_MODES, Ar10TaskParams, 
 
 __all__ = [
     "DATA_FORMAT",
+    "DEFAULT_TARGET_SETS",
     "DEFAULT_USERS",
     "NnDataConfig",
     "NnDataTrial",
@@ -57,6 +58,15 @@ __all__ = [
 
 #: User presets of the default data set.
 DEFAULT_USERS: tuple[str, ...] = ("typical", "elderly", "novice")
+#: Force staircases [N] of the default data set: the paper's (0.8, 1.0, 1.2) and four more
+#: spanning 0.5-12 N, the range where the fuzzy teacher grasps, holds and tracks every
+#: default object (reference sweep with one user, 10 s rounds: it drops the cube and the
+#: cylinder at 0.3 N, holds from 0.5 N up, and tracks to RMSE <= 0.025 N up to 12 N;
+#: at 16 N its RMSE on the sphere reaches 0.9 N, at 20 N the hand saturates). The last
+#: one steps down as well as up. A network trained on these knows F_ref in [0.5, 12] N
+#: (its envelope); outside it `NnForceController` hands over to the teacher.
+DEFAULT_TARGET_SETS: tuple[tuple[float, ...], ...] = (
+    (0.8, 1.0, 1.2), (0.5, 0.65, 0.8), (1.2, 2.0, 3.0), (3.0, 5.0, 8.0), (8.0, 12.0, 10.0))
 
 
 @dataclass(frozen=True)
@@ -78,7 +88,8 @@ class NnDataConfig:
             gain-scheduling controller works; the paper uses the GLISp-tuned fuzzy one).
         objects: AR10 objects (default: cube, cylinder, sphere).
         users: simulated user presets (default: typical, elderly, novice).
-        target_sets: force staircases [N], each one round (default: 0.8, 1.0, 1.2).
+        target_sets: force staircases [N], each one round (default: `DEFAULT_TARGET_SETS`,
+            0.5-12 N; the packaged model before issue 14 used only (0.8, 1.0, 1.2)).
         seeds: episode seeds (default: 1000, 1001).
         round_duration_s: length of each round [s] (Sec. V-A: 30 s).
         control_dt_s: control period [s] (Sec. V-A: 50 Hz).
@@ -89,7 +100,7 @@ class NnDataConfig:
     controller: str = "fuzzy"
     objects: tuple[str, ...] = ("cube", "cylinder", "sphere")
     users: tuple[str, ...] = DEFAULT_USERS
-    target_sets: tuple[tuple[float, ...], ...] = ((0.8, 1.0, 1.2),)
+    target_sets: tuple[tuple[float, ...], ...] = DEFAULT_TARGET_SETS
     seeds: tuple[int, ...] = (1000, 1001)
     round_duration_s: float = 30.0
     control_dt_s: float = 0.02
@@ -250,7 +261,8 @@ def generate_nn_dataset(config: NnDataConfig | None = None, jobs: int = 1, progr
 
 def config_from_counts(controller: str = "fuzzy", n_seeds: int = 2, first_seed: int = 1000,
                        objects: Sequence[str] | None = None, users: Sequence[str] | None = None,
-                       round_duration_s: float = 30.0) -> NnDataConfig:
+                       round_duration_s: float = 30.0,
+                       target_sets: Sequence[Sequence[float]] | None = None) -> NnDataConfig:
     """`NnDataConfig` with seeds first_seed .. first_seed + n_seeds - 1 (what the CLI builds)."""
     if not (isinstance(n_seeds, int) and n_seeds >= 1):
         raise ValueError(f"n_seeds must be a positive integer, got {n_seeds!r}")
@@ -260,4 +272,6 @@ def config_from_counts(controller: str = "fuzzy", n_seeds: int = 2, first_seed: 
         kwargs["objects"] = tuple(objects)
     if users is not None:
         kwargs["users"] = tuple(users)
+    if target_sets is not None:
+        kwargs["target_sets"] = tuple(tuple(t) for t in target_sets)
     return NnDataConfig(**kwargs)
