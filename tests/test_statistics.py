@@ -140,7 +140,7 @@ def test_seeds_for_effect_covers_the_most_demanding_pair():
 
 def test_ar10_summary_prints_paired_tables_overall_and_per_user():
     text = summarize_ar10_statistics(_records({"fuzzy": 0.05, "nn": 0.05, "pid": 0.03}))
-    assert "Paired comparisons of RMSE" in text and "Per user" in text and "Power:" in text
+    assert "Paired comparisons of RMSE" in text and "Per user" in text and "Power (" in text
     lines = {line.split("|")[1].strip(): line for line in text.splitlines() if line.startswith("| fuzzy - ")}
     assert "| yes " in lines["fuzzy - pid"]  # a 67 % difference over 32 pairs
     assert "| no " in lines["fuzzy - nn"]  # no true difference (seeded noise: p = 0.11)
@@ -176,4 +176,15 @@ def test_finger_summary_pairs_adaptive_with_fixed_and_fuzzy_with_the_bulb_tuned_
     assert "adaptive - fixed" in rows[0] and "| 8 " in rows[0] and "| yes " in rows[0]
     assert f"fuzzy - {good}" in rows[1] and "| 3 " in rows[1]
     assert "| no " in rows[1]  # 3 pairs: the exact Wilcoxon test cannot reach 0.05 (smallest p 0.25)
-    assert bad not in text and text.count("Power:") == 2
+    assert bad not in text and text.count("Power (") == 2
+
+
+def test_power_summary_names_the_pairs_this_run_resolves_and_what_the_rest_need():
+    from hapticsim.bench.statistics import power_summary
+
+    quiet = compare("a", "b", [1.0, 1.01, 0.99, 1.0, 1.02, 0.98], [0.8] * 6)  # sd 0.014 on a 0.9 mean
+    noisy = compare("a", "c", [1.0, 1.5, 0.5, 1.2, 0.8, 1.0], [0.8] * 6)
+    text = power_summary([quiet, noisy], n_cells=3, seeds_run=2)
+    assert "resolve 1 of 2 pairs (a - b)" in text
+    assert f"a - c {-(-noisy.pairs_for_effect // 3)}" in text
+    assert power_summary([], 3, 2) == ""

@@ -48,6 +48,7 @@ __all__ = [
     "compare_controllers",
     "format_comparisons",
     "pairs_needed",
+    "power_summary",
     "seeds_for_effect",
     "paired_table",
     "wilcoxon_p",
@@ -202,6 +203,27 @@ def seeds_for_effect(comparisons: Sequence[PairedComparison], n_cells: int) -> i
     """
     needed = max((c.pairs_for_effect for c in comparisons), default=0)
     return math.ceil(needed / n_cells) if needed and n_cells > 0 else 0
+
+
+def power_summary(comparisons: Sequence[PairedComparison], n_cells: int, seeds_run: int, cell: str = "cell") -> str:
+    """One paragraph: which pairs this run's seeds can resolve to 10 %, and what the rest need.
+
+    With `n_cells` cells per seed, pair A - B is covered when `seeds_run` x `n_cells` >=
+    its `pairs_for_effect`; the others are listed with the seeds per cell they need.
+    """
+    known = [c for c in comparisons if c.pairs_for_effect]
+    if not known or n_cells <= 0:
+        return ""
+    effect = f"{known[0].effect:.0%}"
+    have = seeds_run * n_cells
+    covered = [f"{c.a} - {c.b}" for c in known if c.pairs_for_effect <= have]
+    short = [f"{c.a} - {c.b} {math.ceil(c.pairs_for_effect / n_cells)}" for c in known if c.pairs_for_effect > have]
+    text = (f"Power (a {effect} difference of the pair's mean, power 0.8, two-sided p < 0.05, from the measured SD "
+            f"of the paired differences): {seeds_run} seed(s) x {n_cells} {cell}(s) = {have} pairs resolve "
+            f"{len(covered)} of {len(known)} pairs" + (f" ({', '.join(covered)})" if covered else ""))
+    if short:
+        text += f"; seeds per {cell} the others need: {', '.join(short)}"
+    return text + "."
 
 
 def _p(p: float) -> str:

@@ -331,7 +331,7 @@ def summarize_ar10_statistics(records: list[dict]) -> str:
     where either trial dropped the object is left out (its RMSE covers a shorter round).
     Statistics and the power estimate: `hapticsim.bench.statistics`.
     """
-    from hapticsim.bench.statistics import compare_controllers, format_comparisons, seeds_for_effect
+    from hapticsim.bench.statistics import compare_controllers, format_comparisons, power_summary
 
     ok = [r for r in records if r.get("status") == "ok"]
     controllers = list(dict.fromkeys(r["controller"] for r in ok))
@@ -353,12 +353,8 @@ def summarize_ar10_statistics(records: list[dict]) -> str:
         parts.append(format_comparisons(per_user, "N", title="\nPer user", extra=[("user", rows_users)]))
     cells = len({tuple(sorted((k, repr(v)) for k, v in r["case"].items())) for r in ok})
     seeds = len({r["seed"] for r in ok})
-    needed = seeds_for_effect(overall, cells)
-    if needed:
-        parts.append(f"Power: a 10 % RMSE difference (of the pair's mean) is detected with power 0.8 at "
-                     f"p < 0.05 by every pair above with {needed} seed(s) per cell ({cells} cells: "
-                     f"{cells * needed} pairs); this run used {seeds}.")
-    return "\n".join(parts)
+    parts.append(power_summary(overall, cells, seeds))
+    return "\n".join(p for p in parts if p)
 
 
 BENCH = Ar10Bench()

@@ -39,7 +39,7 @@ import numpy as np
 from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
-from hapticsim.bench.statistics import compare_controllers, format_comparisons, seeds_for_effect
+from hapticsim.bench.statistics import compare_controllers, format_comparisons, power_summary
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
 from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
@@ -530,11 +530,9 @@ def summarize_finger_statistics(records) -> str:
 
 
 def _power_line(comparisons, cells: int, cell: str) -> str:
-    needed = seeds_for_effect(comparisons, cells)
-    if not needed:
-        return ""
-    return (f"\nPower: a 10 % difference (of the pair's mean) is detected with power 0.8 at p < 0.05 with "
-            f"{needed} seed(s) per {cell} ({cells} {cell}(s)); this run has {comparisons[0].n} pairs.")
+    seeds = math.ceil(comparisons[0].n / cells) if comparisons and comparisons[0].n else 0
+    text = power_summary(comparisons, cells, seeds, cell)
+    return "\n" + text if text else ""
 
 
 def summarize_finger(records: list[dict]) -> str:
