@@ -383,6 +383,10 @@ class NnForceController:
         else:
             self.teacher = _teacher(model, self.dt_s)
         self._teacher_spec = str(model.metadata.get("data", {}).get("controller", "fuzzy"))
+        self._ref_low, self._ref_high = -math.inf, math.inf
+        if self.envelope_n is not None:
+            slack = 1e-9 * max(1.0, abs(self.envelope_n[1]))  # rounding of the recorded F_ref
+            self._ref_low, self._ref_high = self.envelope_n[0] - slack, self.envelope_n[1] + slack
         self._outside = False
         self._warned = False
         self.fallback_calls = 0
@@ -416,11 +420,7 @@ class NnForceController:
 
     def outside_envelope(self, reference_n: float) -> bool:
         """Whether F_ref [N] lies outside the training envelope (False without one)."""
-        if self.envelope_n is None:
-            return False
-        low, high = self.envelope_n
-        slack = 1e-9 * max(1.0, abs(high))
-        return not (low - slack <= reference_n <= high + slack)
+        return not (self._ref_low <= reference_n <= self._ref_high)
 
     def warn_outside(self, references_n) -> bool:
         """Warn once (`NnEnvelopeWarning`) if any of `references_n` [N] is outside; True if so."""
@@ -440,7 +440,7 @@ class NnForceController:
         f_ref = float(reference[0]) if reference.ndim else float(reference)
         if not math.isfinite(f_ref):
             raise ValueError(f"reference_n must be finite, got {reference.tolist()}")
-        if self.envelope_n is not None and self.outside_envelope(f_ref):
+        if not (self._ref_low <= f_ref <= self._ref_high):  # outside the training envelope
             return self._teacher_call(reference_n, force_n)
         self._outside = False
         x, z1, z2, y = self._x, self._z1, self._z2, self._y
