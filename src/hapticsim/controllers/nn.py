@@ -14,7 +14,9 @@ standardised with means and standard deviations fitted on the training split.
 
 The model file is one ``.npz`` of plain arrays (no pickle): the six weight arrays, the
 four scaler arrays, the gain range seen in training, and a JSON metadata string
-(architecture, training configuration, data provenance, train/test MSE). Inference
+(architecture, training configuration, data provenance, train/test MSE, and the training
+envelope: the F_ref interval of the data, outside which `NnForceController` hands control
+to the teacher that produced the data and warns once). Inference
 (`NnForceController`) is pure numpy, so running a trained controller needs no torch;
 torch is imported only by `train_nn`, `to_torch` and `build_torch_network` (function-local
 imports: torch costs about 1 s to import and inference never needs it).
@@ -345,7 +347,8 @@ class NnForceController:
     nothing outside it (trained on 0.8-1.2 N it dropped the object at 0.5 N and 3 N),
     so whenever F_ref lies outside, this controller hands the call to its teacher, the
     controller that produced the training data (``data.controller`` with its saved
-    ``data.controller_params``: fuzzy or heuristic), and warns once per controller
+    ``data.controller_params``: fuzzy or heuristic; no ``data.controller``: the default
+    fuzzy controller), and warns once per controller
     (`NnEnvelopeWarning`, one message per envelope and teacher, so Python shows it once
     per process). The teacher's state is reset each time control passes to it;
     `fallback_calls` counts its calls. The force inputs are not checked: the data
