@@ -188,3 +188,13 @@ def test_power_summary_names_the_pairs_this_run_resolves_and_what_the_rest_need(
     assert "resolve 1 of 2 pairs (a - b)" in text
     assert f"a - c {-(-noisy.pairs_for_effect // 3)}" in text
     assert power_summary([], 3, 2) == ""
+
+
+def test_records_read_back_from_a_file_pair_with_fresh_ones():
+    """A resumed run mixes records from the results file (lists) with fresh ones (tuples)."""
+    records = _records({"a": 0.05, "b": 0.04}, users=("typical",), seeds=range(3))
+    for r in records:
+        if r["controller"] == "b":
+            r["case"] = {**r["case"], "targets": tuple(r["case"]["targets"])}
+    (c,) = compare_controllers(records, "rmse_n")
+    assert c.n == 2 * 3

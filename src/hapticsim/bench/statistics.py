@@ -29,6 +29,7 @@ whose RMSE covers a shorter round).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ __all__ = [
     "BOOTSTRAP_RESAMPLES",
     "PairedComparison",
     "bootstrap_mean_ci",
+    "case_key",
     "compare",
     "compare_controllers",
     "format_comparisons",
@@ -166,9 +168,14 @@ def compare(a: str, b: str, values_a: Sequence[float], values_b: Sequence[float]
                             low, high, sd, wilcoxon_p(d), needed, effect)
 
 
+def case_key(record: dict[str, Any]) -> str:
+    """A record's case as canonical JSON: tuples and lists alike (records read back from a
+    results file hold lists where freshly run ones hold tuples)."""
+    return json.dumps(record.get("case", {}), sort_keys=True, default=str)
+
+
 def _pair_key(record: dict[str, Any]) -> Hashable:
-    case = record.get("case", {})
-    return (tuple(sorted((k, repr(v)) for k, v in case.items())), record.get("seed"))
+    return (case_key(record), record.get("seed"))
 
 
 def compare_controllers(records: Iterable[dict[str, Any]], metric: str,

@@ -331,7 +331,7 @@ def summarize_ar10_statistics(records: list[dict]) -> str:
     where either trial dropped the object is left out (its RMSE covers a shorter round).
     Statistics and the power estimate: `hapticsim.bench.statistics`.
     """
-    from hapticsim.bench.statistics import compare_controllers, format_comparisons, power_summary
+    from hapticsim.bench.statistics import case_key, compare_controllers, format_comparisons, power_summary
 
     ok = [r for r in records if r.get("status") == "ok"]
     controllers = list(dict.fromkeys(r["controller"] for r in ok))
@@ -351,7 +351,7 @@ def summarize_ar10_statistics(records: list[dict]) -> str:
         rows_users += [user] * len(comparisons)
     if len(users) > 1 or per_user:
         parts.append(format_comparisons(per_user, "N", title="\nPer user", extra=[("user", rows_users)]))
-    cells = len({tuple(sorted((k, repr(v)) for k, v in r["case"].items())) for r in ok})
+    cells = len({case_key(r) for r in ok})
     seeds = len({r["seed"] for r in ok})
     parts.append(power_summary(overall, cells, seeds))
     return "\n".join(p for p in parts if p)
