@@ -97,10 +97,12 @@ def test_training_stores_the_reference_interval_of_its_data(tmp_path):
 
 
 def test_packaged_model_knows_the_envelope_it_was_trained_on():
+    """Whole approaches from free air: each staircase's first level, 0.5-8 N; 10-12 N only seen after 8 N."""
     controller = NnForceController(default_model_path())
-    levels = [t for targets in DEFAULT_TARGET_SETS for t in targets]
-    assert controller.envelope_n == pytest.approx((min(levels), max(levels)), abs=1e-12)
-    assert controller.envelope_n == pytest.approx((0.5, 12.0), abs=1e-12)
+    first = [targets[0] for targets in DEFAULT_TARGET_SETS]
+    assert controller.envelope_n == pytest.approx((min(first), max(first)), abs=1e-12)
+    assert controller.envelope_n == pytest.approx((0.5, 8.0), abs=1e-12)
+    assert controller.model.metadata["envelope"]["reference_n_seen"] == pytest.approx([0.5, 12.0], abs=1e-12)
     assert controller.model.metadata["data"]["target_sets_n"] == [list(t) for t in DEFAULT_TARGET_SETS]
 
 
@@ -112,7 +114,7 @@ def _sweep(references, controllers, objects, duration_s):
     return {(r["controller"], r["case"]["targets"][0], r["case"]["object"]): r["metrics"] for r in records}
 
 
-def _check_sweep(results, references, objects, envelope=(0.5, 12.0)):
+def _check_sweep(results, references, objects, envelope=(0.5, 8.0)):
     for ref in references:
         for obj in objects:
             fuzzy, nn = results[("fuzzy", ref, obj)], results[("nn", ref, obj)]
@@ -125,8 +127,8 @@ def _check_sweep(results, references, objects, envelope=(0.5, 12.0)):
 
 
 def test_reference_sweep_nn_holds_wherever_its_teacher_holds():
-    """Single-level rounds of 4 s on the cube: inside 0.5-12 N the network, outside the teacher."""
-    references = (0.3, 0.5, 2.0, 6.0, 12.0, 20.0)
+    """Single-level rounds of 4 s on the cube: inside 0.5-8 N the network, outside the teacher."""
+    references = (0.3, 0.5, 2.0, 6.0, 8.0, 12.0, 20.0)
     results = _sweep(references, ["fuzzy", "nn"], ["cube"], 4.0)
     _check_sweep(results, references, ["cube"])
     assert not results[("fuzzy", 6.0, "cube")]["dropped"]
@@ -150,8 +152,10 @@ def test_bench_warns_once_about_references_outside_the_envelope(tmp_path):
             "--no-progress", "--out", str(tmp_path / "r.jsonl")]
     result = subprocess.run(argv, capture_output=True, text=True, timeout=300, env={**os.environ})
     assert result.returncode == 0, result.stderr
-    assert result.stderr.count("outside its training envelope [0.5, 12] N") == 1, result.stderr
-    inside = subprocess.run(argv[:9] + ["1.0"] + argv[10:], capture_output=True, text=True, timeout=300)
+    assert result.stderr.count("outside its training envelope [0.5, 8] N") == 1, result.stderr
+    at = argv.index("--targets") + 1
+    inside = subprocess.run(argv[:at] + ["1.0"] + argv[at + 1:-1] + [str(tmp_path / "inside.jsonl")],
+                            capture_output=True, text=True, timeout=300)
     assert inside.returncode == 0 and "training envelope" not in inside.stderr, inside.stderr
 
 

@@ -341,9 +341,10 @@ class NnForceController:
     Eq. 10, as in `FuzzyController`); the network is fed that finger's last finite
     reading (0 before any). A non-finite reference is a ValueError.
 
-    Training envelope (`model_envelope`): the F_ref interval of the training data,
-    stored in the model file (metadata ``envelope``; files written before it get the
-    interval of their data's staircases, ``data.target_sets_n``). A network knows
+    Training envelope (`model_envelope`): the F_ref interval over which the training
+    data holds whole approaches from free air (`training_envelope`), stored in the model
+    file (metadata ``envelope``; files written before it get the interval of their
+    data's staircases, ``data.target_sets_n``). A network knows
     nothing outside it (trained on 0.8-1.2 N it dropped the object at 0.5 N and 3 N),
     so whenever F_ref lies outside, this controller hands the call to its teacher, the
     controller that produced the training data (``data.controller`` with its saved
@@ -664,14 +665,31 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
     return NnTrainResult(model, history, wall_s)
 
 
-def training_envelope(x: np.ndarray) -> dict[str, Any]:
-    """The inputs a data set covers: F_ref's interval and each finger's force range [N].
+#: A sample belongs to an approach from free air when its thumb force is below this share of F_ref.
+APPROACH_FORCE_SHARE = 0.1
 
-    Stored in the model file's metadata as ``envelope``; `NnForceController` hands
-    control to the teacher whenever F_ref leaves ``reference_n`` (see its docstring).
+
+def training_envelope(x: np.ndarray) -> dict[str, Any]:
+    """The references a data set covers from free air up, and what else it saw [N].
+
+    ``reference_n`` is the F_ref interval of the samples whose thumb force is below
+    `APPROACH_FORCE_SHARE` x F_ref: the references at which the data holds a whole
+    approach (free-air closing, contact, rise to the level). A reference reached only by
+    a step from a nearby level is not in it: the packaged data steps 8 -> 12 -> 10 N, so
+    it saw F_ref = 12 N only with about 8 N already in the hand, and trained on that alone
+    the network left a fresh 10-12 N grasp near 3 N (reference sweep,
+    benchmarks/nn_reference_sweep.py). ``reference_n_seen`` is the full F_ref range,
+    ``force_n_min`` / ``force_n_max`` each finger's force range, for information. Stored
+    in the model file's metadata as ``envelope``; `NnForceController` hands control to
+    the teacher whenever F_ref leaves ``reference_n`` (see its docstring). Without any
+    approach sample (a hand-made data set) ``reference_n`` is the full range.
     """
     x = np.asarray(x, dtype=np.float64)
-    return {"reference_n": [float(x[:, 0].min()), float(x[:, 0].max())],
+    approach = x[:, 1] < APPROACH_FORCE_SHARE * x[:, 0]
+    refs = x[approach, 0] if np.any(approach) else x[:, 0]
+    return {"reference_n": [float(refs.min()), float(refs.max())],
+            "reference_n_seen": [float(x[:, 0].min()), float(x[:, 0].max())],
+            "approach_force_share": APPROACH_FORCE_SHARE,
             "force_n_min": x[:, 1:].min(axis=0).tolist(), "force_n_max": x[:, 1:].max(axis=0).tolist(),
             "outside": "teacher"}
 

@@ -63,8 +63,10 @@ DEFAULT_USERS: tuple[str, ...] = ("typical", "elderly", "novice")
 #: default object (reference sweep with one user, 10 s rounds: it drops the cube and the
 #: cylinder at 0.3 N, holds from 0.5 N up, and tracks to RMSE <= 0.025 N up to 12 N;
 #: at 16 N its RMSE on the sphere reaches 0.9 N, at 20 N the hand saturates). The last
-#: one steps down as well as up. A network trained on these knows F_ref in [0.5, 12] N
-#: (its envelope); outside it `NnForceController` hands over to the teacher.
+#: one steps down as well as up. A network trained on these saw whole approaches from
+#: free air at 0.5-8 N (its envelope, `hapticsim.controllers.nn.training_envelope`); 10
+#: and 12 N only after a step from 8 N. Outside it `NnForceController` hands over to
+#: the teacher.
 DEFAULT_TARGET_SETS: tuple[tuple[float, ...], ...] = (
     (0.8, 1.0, 1.2), (0.5, 0.65, 0.8), (1.2, 2.0, 3.0), (3.0, 5.0, 8.0), (8.0, 12.0, 10.0))
 
