@@ -199,12 +199,7 @@ class Ar10Bench:
         from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
         backend = getattr(args, "backend", "sim")
-        for spec in args.controllers:
-            controller = make_force_controller(spec, 0.02)  # fails early, naming the valid specs
-            if backend == "sim" and hasattr(controller, "warn_outside"):
-                # A learned controller warns here, once, if a target lies outside its training
-                # envelope; the workers fork after this and inherit the warning as shown.
-                controller.warn_outside(args.targets)
+        controllers = [make_force_controller(spec, 0.02) for spec in args.controllers]  # fails early
         if backend == "replay":
             return self._build_replay(args)
         if getattr(args, "recording", None):
@@ -220,6 +215,11 @@ class Ar10Bench:
         if not (args.duration > 0):
             raise ConfigError(f"--duration must be > 0 s, got {args.duration}")
         Ar10TaskParams(targets_n=tuple(args.targets), round_duration_s=args.duration)
+        for controller in controllers:
+            if hasattr(controller, "warn_outside"):
+                # A learned controller warns here, once, if a target lies outside its training
+                # envelope; the workers fork after this and inherit the warning as shown.
+                controller.warn_outside(args.targets)
         cases = [{"object": o, "user": u, "finger_reference": f, "targets": tuple(args.targets),
                   "duration": args.duration}
                  for o in args.objects for u in args.users for f in args.finger_reference]
