@@ -212,19 +212,22 @@ def seeds_for_effect(comparisons: Sequence[PairedComparison], n_cells: int) -> i
     return math.ceil(needed / n_cells) if needed and n_cells > 0 else 0
 
 
-def power_summary(comparisons: Sequence[PairedComparison], n_cells: int, seeds_run: int, cell: str = "cell") -> str:
+def power_summary(comparisons: Sequence[PairedComparison], n_cells: int, seeds_run: int, cell: str = "cell",
+                  labels: Sequence[str] | None = None) -> str:
     """One paragraph: which pairs this run's seeds can resolve to 10 %, and what the rest need.
 
     With `n_cells` cells per seed, pair A - B is covered when `seeds_run` x `n_cells` >=
     its `pairs_for_effect`; the others are listed with the seeds per cell they need.
+    `labels` name the comparisons (default "A - B").
     """
-    known = [c for c in comparisons if c.pairs_for_effect]
+    names = list(labels) if labels is not None else [f"{c.a} - {c.b}" for c in comparisons]
+    known = [(name, c) for name, c in zip(names, comparisons) if c.pairs_for_effect]
     if not known or n_cells <= 0:
         return ""
-    effect = f"{known[0].effect:.0%}"
+    effect = f"{known[0][1].effect:.0%}"
     have = seeds_run * n_cells
-    covered = [f"{c.a} - {c.b}" for c in known if c.pairs_for_effect <= have]
-    short = [f"{c.a} - {c.b} {math.ceil(c.pairs_for_effect / n_cells)}" for c in known if c.pairs_for_effect > have]
+    covered = [name for name, c in known if c.pairs_for_effect <= have]
+    short = [f"{name} {math.ceil(c.pairs_for_effect / n_cells)}" for name, c in known if c.pairs_for_effect > have]
     text = (f"Power (a {effect} difference of the pair's mean, power 0.8, two-sided p < 0.05, from the measured SD "
             f"of the paired differences): {seeds_run} seed(s) x {n_cells} {cell}(s) = {have} pairs resolve "
             f"{len(covered)} of {len(known)} pairs" + (f" ({', '.join(covered)})" if covered else ""))

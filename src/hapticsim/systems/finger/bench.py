@@ -224,8 +224,10 @@ class FingerBench:
                                  "kp 1,2,4 x ki 1,4 x kd 0,0.02)")
         parser.add_argument("--max-steps", type=int, default=1000,
                             help="the longest exploration in 100 Hz periods (default: 1000 = 10 s)")
-        parser.add_argument("--fig5-seeds", type=int, default=3,
-                            help="explorations per PID candidate and method in the Fig. 5 part (default: 3)")
+        parser.add_argument("--fig5-seeds", type=int, default=6,
+                            help="explorations per PID candidate and method in the Fig. 5 part (default: 6, "
+                                 "the fewest at which the paired Wilcoxon test of fuzzy vs PID can reach "
+                                 "p < 0.05)")
         parser.add_argument("--alpha-k", type=float, default=1.0,
                             help="FIS output scale alpha_k of Sec. 4.2 (default: 1, as in the paper)")
         parser.add_argument("--normal-angle", default="radial",
@@ -512,7 +514,7 @@ def summarize_finger_statistics(records) -> str:
         parts.append(format_comparisons(comparisons, "N or N^2", title=(
             f"Paired: adaptive - fixed FIS at {ADAPTIVE_TARGET_N} N (pairs: object and seed; session means); "
             "95 % bootstrap CI (10,000 resamples, seed 0), two-sided Wilcoxon signed-rank p"),
-            extra=[("metric", labels)]) + _power_line(comparisons, n_objects, "object"))
+            extra=[("metric", labels)]) + _power_line(comparisons, n_objects, "object", labels))
     best, _ = fig5_selection(records)
     fig5 = [r for r in _part(records, "fig5") if r["case"]["object"] == FIG5_TEST_OBJECT
             and r["metrics"].get("valid", 1.0)]
@@ -525,13 +527,14 @@ def summarize_finger_statistics(records) -> str:
             labels.append(metric)
         parts.append(format_comparisons(comparisons, "N or N^2", title=(
             f"\nPaired: Fig. 5, fuzzy - bulb-tuned PID on plate no. 25 at {FIG5_TARGET_N} N (pairs: seed, "
-            "--fig5-seeds)"), extra=[("metric", labels)]) + _power_line(comparisons, 1, "cell"))
+            "--fig5-seeds)"), extra=[("metric", labels)]) + _power_line(comparisons, 1, "cell", labels))
     return "\n".join(parts)
 
 
-def _power_line(comparisons, cells: int, cell: str) -> str:
+def _power_line(comparisons, cells: int, cell: str, metrics) -> str:
     seeds = math.ceil(comparisons[0].n / cells) if comparisons and comparisons[0].n else 0
-    text = power_summary(comparisons, cells, seeds, cell)
+    labels = [f"{c.a} - {c.b} ({m})" for c, m in zip(comparisons, metrics)]
+    text = power_summary(comparisons, cells, seeds, cell, labels)
     return "\n" + text if text else ""
 
 
