@@ -14,7 +14,9 @@ standardised with means and standard deviations fitted on the training split.
 
 The model file is one ``.npz`` of plain arrays (no pickle): the six weight arrays, the
 four scaler arrays, the gain range seen in training, and a JSON metadata string
-(architecture, training configuration, data provenance, train/test MSE). Inference
+(architecture, training configuration, data provenance, train/test MSE, and the training
+envelope: the F_ref interval of the data, outside which `NnForceController` hands control
+to the teacher that produced the data and warns once). Inference
 (`NnForceController`) is pure numpy, so running a trained controller needs no torch;
 torch is imported only by `train_nn`, `to_torch` and `build_torch_network` (function-local
 imports: torch costs about 1 s to import and inference never needs it).
@@ -29,6 +31,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
@@ -41,7 +44,9 @@ import numpy as np
 from tqdm import tqdm
 
 from hapticsim._version import __version__
-from hapticsim.controllers.base import tripod_inputs
+from hapticsim.controllers.base import ForceController, tripod_inputs
+from hapticsim.controllers.fuzzy import FuzzyController, FuzzyParams
+from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams
 from hapticsim.controllers.nn_dataset import NN_INPUTS, NN_OUTPUTS, NnDataset, save_npz_atomic
 from hapticsim.validation import MAX_MAGNITUDE, LoadError
 
@@ -57,6 +62,9 @@ __all__ = [
     "NnModel",
     "NnTrainResult",
     "NnForceController",
+    "NnEnvelopeWarning",
+    "model_envelope",
+    "training_envelope",
     "build_torch_network",
     "default_model_path",
     "train_nn",
@@ -336,6 +344,22 @@ class NnForceController:
     Eq. 10, as in `FuzzyController`); the network is fed that finger's last finite
     reading (0 before any). A non-finite reference is a ValueError.
 
+    Training envelope (`model_envelope`): the F_ref interval over which the training
+    data holds whole approaches from free air (`training_envelope`), stored in the model
+    file (metadata ``envelope``; files written before it get the interval of their
+    data's staircases, ``data.target_sets_n``). A network knows
+    nothing outside it (trained on 0.8-1.2 N it dropped the object at 0.5 N and 3 N),
+    so whenever F_ref lies outside, this controller hands the call to its teacher, the
+    controller that produced the training data (``data.controller`` with its saved
+    ``data.controller_params``: fuzzy or heuristic; no ``data.controller``: the default
+    fuzzy controller), and warns once per controller
+    (`NnEnvelopeWarning`, one message per envelope and teacher, so Python shows it once
+    per process). The teacher's state is reset each time control passes to it;
+    `fallback_calls` counts its calls. The force inputs are not checked: the data
+    covers free-air closing (0 N) up to each trial's transients (``force_n_min`` /
+    ``force_n_max`` in the envelope, for information). A model without any envelope
+    (hand-made) is used everywhere, with one warning at construction.
+
     Args:
         model: an `NnModel`, a path to a model file, or None for the packaged default.
         dt_s: control period [s] (kept for the protocol; the network is static).
@@ -358,6 +382,21 @@ class NnForceController:
             model = NnModel.load(model)
         self.model = model
         self.dt_s = float(dt_s)
+        self.envelope_n = model_envelope(model)
+        self.teacher: ForceController | None = None
+        if self.envelope_n is None:
+            warnings.warn("NN force controller: the model has no training envelope; F_ref is not checked "
+                          "against it (models from `train nn` store one)", NnEnvelopeWarning, stacklevel=2)
+        else:
+            self.teacher = _teacher(model, self.dt_s)
+        self._teacher_spec = str(model.metadata.get("data", {}).get("controller", "fuzzy"))
+        self._ref_low, self._ref_high = -math.inf, math.inf
+        if self.envelope_n is not None:
+            slack = 1e-9 * max(1.0, abs(self.envelope_n[1]))  # rounding of the recorded F_ref
+            self._ref_low, self._ref_high = self.envelope_n[0] - slack, self.envelope_n[1] + slack
+        self._outside = False
+        self._warned = False
+        self.fallback_calls = 0
         # Standardisation folded into the outer layers (exact up to rounding):
         # W1 ((x - m) / s) + b1 = (W1 / s) x + (b1 - (W1 / s) m), and likewise at the output.
         # Each bias is appended to its matrix as a last column and each layer's input
@@ -380,8 +419,27 @@ class NnForceController:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the last finite force readings (used only for non-finite inputs)."""
+        """Forget the last finite force readings (used only for non-finite inputs) and the teacher's state."""
         self._f[:] = 0.0
+        self._outside = False
+        if self.teacher is not None:
+            self.teacher.reset()
+
+    def outside_envelope(self, reference_n: float) -> bool:
+        """Whether F_ref [N] lies outside the training envelope (False without one)."""
+        return not (self._ref_low <= reference_n <= self._ref_high)
+
+    def warn_outside(self, references_n) -> bool:
+        """Warn once (`NnEnvelopeWarning`) if any of `references_n` [N] is outside; True if so."""
+        if any(self.outside_envelope(float(r)) for r in references_n):
+            if not self._warned:
+                low, high = self.envelope_n
+                warnings.warn(f"NN force controller: F_ref outside its training envelope [{low:g}, {high:g}] N; "
+                              f"its teacher {self._teacher_spec!r} schedules the gains there",
+                              NnEnvelopeWarning, stacklevel=1)  # one location: shown once per process
+                self._warned = True
+            return True
+        return False
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """Gains K_T, K_I, K_M [rad/s per unit sigma] from references and |f| [N], (3,)."""
@@ -389,6 +447,9 @@ class NnForceController:
         f_ref = float(reference[0]) if reference.ndim else float(reference)
         if not math.isfinite(f_ref):
             raise ValueError(f"reference_n must be finite, got {reference.tolist()}")
+        if not (self._ref_low <= f_ref <= self._ref_high):  # outside the training envelope
+            return self._teacher_call(reference_n, force_n)
+        self._outside = False
         x, z1, z2, y = self._x, self._z1, self._z2, self._y
         x[0] = f_ref
         finite = math.isfinite(force[0]) and math.isfinite(force[1]) and math.isfinite(force[2])
@@ -408,6 +469,53 @@ class NnForceController:
         if not finite:
             gains[~ok] = 0.0
         return gains
+
+    def _teacher_call(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
+        """Outside the envelope: the teacher's gains (its state reset on each hand-over)."""
+        if not self._outside:
+            self.teacher.reset()
+            self._outside = True
+        if not self._warned:
+            self.warn_outside([float(np.asarray(reference_n, dtype=np.float64).flat[0])])
+        self.fallback_calls += 1
+        return np.asarray(self.teacher(reference_n, force_n), dtype=np.float64)
+
+
+class NnEnvelopeWarning(UserWarning):
+    """A learned controller was asked for inputs outside its training envelope."""
+
+
+def model_envelope(model: NnModel) -> tuple[float, float] | None:
+    """F_ref interval [N] the model was trained on: metadata ``envelope.reference_n``, else
+    the span of ``data.target_sets_n`` (files written before envelopes), else None."""
+    envelope = model.metadata.get("envelope")
+    if isinstance(envelope, dict) and "reference_n" in envelope:
+        low, high = (float(v) for v in envelope["reference_n"])
+        return low, high
+    sets = model.metadata.get("data", {}).get("target_sets_n") if isinstance(model.metadata.get("data"), dict) else None
+    levels = [float(t) for targets in sets or () for t in targets]
+    return (min(levels), max(levels)) if levels else None
+
+
+#: Teachers a model can fall back to: the spec's name -> (parameter class, controller class).
+_TEACHERS = {"fuzzy": (FuzzyParams, FuzzyController), "heuristic": (HeuristicParams, HeuristicController)}
+
+
+def _teacher(model: NnModel, dt_s: float) -> ForceController:
+    """The teacher named by the model's data provenance, with its saved parameters."""
+    data = model.metadata.get("data") if isinstance(model.metadata.get("data"), dict) else {}
+    spec = str(data.get("controller", "fuzzy"))
+    name = spec.partition(":")[0]
+    if name not in _TEACHERS:
+        raise ValueError(f"NN model: teacher {spec!r} is not one this controller can fall back to outside its "
+                         f"training envelope; known: {sorted(_TEACHERS)}")
+    params_cls, controller_cls = _TEACHERS[name]
+    saved = data.get("controller_params")
+    if saved is None and spec != name:
+        raise ValueError(f"NN model: teacher {spec!r} loaded parameters, but the model file does not hold them "
+                         "(data.controller_params); the controller cannot fall back to it")
+    params = params_cls.from_dict(saved) if saved is not None else None
+    return controller_cls(params, dt_s)
 
 
 # ----- training -------------------------------------------------------------------------
@@ -550,6 +658,7 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
                      "n_train": int(n - n_test), "n_test": int(n_test), "torch_version": torch.__version__,
                      "wall_s": round(wall_s, 3)},
         "mse": mse,
+        "envelope": training_envelope(x),
         "data": dataset.provenance,
         "hapticsim_version": __version__,
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -557,6 +666,35 @@ def train_nn(dataset: NnDataset, config: NnTrainConfig | None = None, progress: 
     model = NnModel(**weights, x_mean=x_mean, x_scale=x_scale, y_mean=y_mean, y_scale=y_scale,
                     gain_min=gain_min, gain_max=gain_max, metadata=metadata)
     return NnTrainResult(model, history, wall_s)
+
+
+#: A sample belongs to an approach from free air when its thumb force is below this share of F_ref.
+APPROACH_FORCE_SHARE = 0.1
+
+
+def training_envelope(x: np.ndarray) -> dict[str, Any]:
+    """The references a data set covers from free air up, and what else it saw [N].
+
+    ``reference_n`` is the F_ref interval of the samples whose thumb force is below
+    `APPROACH_FORCE_SHARE` x F_ref: the references at which the data holds a whole
+    approach (free-air closing, contact, rise to the level). A reference reached only by
+    a step from a nearby level is not in it: the packaged data steps 8 -> 12 -> 10 N, so
+    it saw F_ref = 12 N only with about 8 N already in the hand, and trained on that alone
+    the network left a fresh 10-12 N grasp near 3 N (reference sweep,
+    benchmarks/nn_reference_sweep.py). ``reference_n_seen`` is the full F_ref range,
+    ``force_n_min`` / ``force_n_max`` each finger's force range, for information. Stored
+    in the model file's metadata as ``envelope``; `NnForceController` hands control to
+    the teacher whenever F_ref leaves ``reference_n`` (see its docstring). Without any
+    approach sample (a hand-made data set) ``reference_n`` is the full range.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    approach = x[:, 1] < APPROACH_FORCE_SHARE * x[:, 0]
+    refs = x[approach, 0] if np.any(approach) else x[:, 0]
+    return {"reference_n": [float(refs.min()), float(refs.max())],
+            "reference_n_seen": [float(x[:, 0].min()), float(x[:, 0].max())],
+            "approach_force_share": APPROACH_FORCE_SHARE,
+            "force_n_min": x[:, 1:].min(axis=0).tolist(), "force_n_max": x[:, 1:].max(axis=0).tolist(),
+            "outside": "teacher"}
 
 
 def _adam(net: torch.nn.Module, config: NnTrainConfig) -> tuple[torch.optim.Adam, str]:

@@ -198,9 +198,8 @@ class Ar10Bench:
         from hapticsim.human import user_preset
         from hapticsim.systems.ar10.plant import AR10_OBJECTS
 
-        for spec in args.controllers:
-            make_force_controller(spec, 0.02)  # fails early, naming the valid specs
         backend = getattr(args, "backend", "sim")
+        controllers = [make_force_controller(spec, 0.02) for spec in args.controllers]  # fails early
         if backend == "replay":
             return self._build_replay(args)
         if getattr(args, "recording", None):
@@ -216,6 +215,11 @@ class Ar10Bench:
         if not (args.duration > 0):
             raise ConfigError(f"--duration must be > 0 s, got {args.duration}")
         Ar10TaskParams(targets_n=tuple(args.targets), round_duration_s=args.duration)
+        for controller in controllers:
+            if hasattr(controller, "warn_outside"):
+                # A learned controller warns here, once, if a target lies outside its training
+                # envelope; the workers fork after this and inherit the warning as shown.
+                controller.warn_outside(args.targets)
         cases = [{"object": o, "user": u, "finger_reference": f, "targets": tuple(args.targets),
                   "duration": args.duration}
                  for o in args.objects for u in args.users for f in args.finger_reference]
@@ -312,7 +316,45 @@ def summarize_ar10(records: list[dict]) -> str:
                              f"{sum(bool(r['metrics'].get('dropped')) for r in recs)}/{len(recs)}"])
             parts.append(format_table(["controller", factor, "RMSE [N]", "time in band", "drops"], rows,
                                       title=f"\nPer {factor}"))
+    parts.append(summarize_ar10_statistics(records))
     return "\n".join(parts)
+
+
+def _held(record: dict) -> bool:
+    return not record["metrics"].get("dropped")
+
+
+def summarize_ar10_statistics(records: list[dict]) -> str:
+    """Paired comparisons of RMSE |f_T| for every pair of controllers, overall and per user.
+
+    Pairs: the same object, user, finger reference, targets, duration and seed; a pair
+    where either trial dropped the object is left out (its RMSE covers a shorter round).
+    Statistics and the power estimate: `hapticsim.bench.statistics`.
+    """
+    from hapticsim.bench.statistics import case_key, compare_controllers, format_comparisons, power_summary
+
+    ok = [r for r in records if r.get("status") == "ok"]
+    controllers = list(dict.fromkeys(r["controller"] for r in ok))
+    if len(controllers) < 2:
+        return ""
+    overall = compare_controllers(ok, "rmse_n", keep=_held, controllers=controllers)
+    parts = [format_comparisons(overall, "N", title=(
+        "\nPaired comparisons of RMSE |f_T| [N], A - B (same object, user, finger reference, targets and seed; "
+        "pairs where either dropped the object left out); 95 % bootstrap CI (10,000 resamples, seed 0), "
+        "two-sided Wilcoxon signed-rank p"))]
+    users = list(dict.fromkeys(r["case"]["user"] for r in ok))
+    rows_users, per_user = [], []
+    for user in users:
+        comparisons = compare_controllers([r for r in ok if r["case"]["user"] == user], "rmse_n", keep=_held,
+                                          controllers=controllers)
+        per_user += comparisons
+        rows_users += [user] * len(comparisons)
+    if len(users) > 1 or per_user:
+        parts.append(format_comparisons(per_user, "N", title="\nPer user", extra=[("user", rows_users)]))
+    cells = len({case_key(r) for r in ok})
+    seeds = len({r["seed"] for r in ok})
+    parts.append(power_summary(overall, cells, seeds))
+    return "\n".join(p for p in parts if p)
 
 
 BENCH = Ar10Bench()

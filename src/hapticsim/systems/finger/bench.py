@@ -35,6 +35,7 @@ recorded exploration (`systems.finger.replay_bench`).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import math
 import re
@@ -46,6 +47,7 @@ import numpy as np
 from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
+from hapticsim.bench.statistics import compare_controllers, format_comparisons, power_summary
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
 from hapticsim.errors import ConfigError
 from hapticsim.replay import stream_file_name as replay_file_name
@@ -244,8 +246,10 @@ class FingerBench:
                                  "kp 1,2,4 x ki 1,4 x kd 0,0.02)")
         parser.add_argument("--max-steps", type=int, default=1000,
                             help="the longest exploration in 100 Hz periods (default: 1000 = 10 s)")
-        parser.add_argument("--fig5-seeds", type=int, default=3,
-                            help="explorations per PID candidate and method in the Fig. 5 part (default: 3)")
+        parser.add_argument("--fig5-seeds", type=int, default=6,
+                            help="explorations per PID candidate and method in the Fig. 5 part (default: 6, "
+                                 "the fewest at which the paired Wilcoxon test of fuzzy vs PID can reach "
+                                 "p < 0.05)")
         parser.add_argument("--alpha-k", type=float, default=1.0,
                             help="FIS output scale alpha_k of Sec. 4.2 (default: 1, as in the paper)")
         parser.add_argument("--normal-angle", default="radial",
@@ -551,9 +555,56 @@ def summarize_table6(records) -> str:
     return "\n".join(parts)
 
 
+def _renamed(comparisons, names: dict[str, str]):
+    return [dataclasses.replace(c, a=names.get(c.a, c.a), b=names.get(c.b, c.b)) for c in comparisons]
+
+
+def summarize_finger_statistics(records) -> str:
+    """Paired comparisons: adaptive vs fixed FIS (pairs: object, seed) and, in Fig. 5, fuzzy
+    vs the bulb-tuned PID on plate no. 25 (pairs: seed), of the force SD [N] and MSE [N^2].
+
+    Statistics and the power estimate: `hapticsim.bench.statistics`; a session's metric is
+    the mean over its valid explorations, a Fig. 5 trial's that of its one exploration.
+    """
+    parts = []
+    sessions = [r for r in _part(records, "session") if r["case"]["target"] == ADAPTIVE_TARGET_N]
+    if {r["controller"] for r in sessions} >= {ADAPTIVE, FIXED}:
+        names = {ADAPTIVE: "adaptive", FIXED: "fixed"}
+        comparisons, labels = [], []
+        for metric in ("sd_force_n", "mse_n2"):
+            comparisons += _renamed(compare_controllers(sessions, metric, controllers=[ADAPTIVE, FIXED]), names)
+            labels.append(metric)
+        n_objects = len({r["case"]["object"] for r in sessions})
+        parts.append(format_comparisons(comparisons, "N or N^2", title=(
+            f"Paired: adaptive - fixed FIS at {ADAPTIVE_TARGET_N} N (pairs: object and seed; session means); "
+            "95 % bootstrap CI (10,000 resamples, seed 0), two-sided Wilcoxon signed-rank p"),
+            extra=[("metric", labels)]) + _power_line(comparisons, n_objects, "object", labels))
+    best, _ = fig5_selection(records)
+    fig5 = [r for r in _part(records, "fig5") if r["case"]["object"] == FIG5_TEST_OBJECT
+            and r["metrics"].get("valid", 1.0)]
+    fuzzy = str(ForceLawSpec("fuzzy"))
+    if best is not None and {r["controller"] for r in fig5} >= {fuzzy, best}:
+        comparisons, labels = [], []
+        for metric in ("sd_force_n", "mse_n2"):
+            comparisons += _renamed(compare_controllers(fig5, metric, controllers=[fuzzy, best]),
+                                    {fuzzy: "fuzzy"})
+            labels.append(metric)
+        parts.append(format_comparisons(comparisons, "N or N^2", title=(
+            f"\nPaired: Fig. 5, fuzzy - bulb-tuned PID on plate no. 25 at {FIG5_TARGET_N} N (pairs: seed, "
+            "--fig5-seeds)"), extra=[("metric", labels)]) + _power_line(comparisons, 1, "cell", labels))
+    return "\n".join(parts)
+
+
+def _power_line(comparisons, cells: int, cell: str, metrics) -> str:
+    seeds = math.ceil(comparisons[0].n / cells) if comparisons and comparisons[0].n else 0
+    labels = [f"{c.a} - {c.b} ({m})" for c, m in zip(comparisons, metrics)]
+    text = power_summary(comparisons, cells, seeds, cell, labels)
+    return "\n" + text if text else ""
+
+
 def summarize_finger(records: list[dict]) -> str:
     sections = [summarize_fidelity(records), summarize_table4(records), summarize_adaptive(records),
-                summarize_fig5(records), summarize_table6(records)]
+                summarize_fig5(records), summarize_table6(records), summarize_finger_statistics(records)]
     failed = [r for r in records if r.get("status", "ok") != "ok"]
     if failed:
         sections.append(f"{len(failed)} trial(s) failed")
