@@ -24,6 +24,7 @@ from hapticsim.controllers.nn_dataset import NnDataset
 from hapticsim.errors import EXIT_INTERRUPTED, ConfigError
 from hapticsim.human import SimulatedPerson, user_preset
 from hapticsim.recording import Recorder, SignalBuffer
+from hapticsim.rl.command import RL_OPTIONS, add_train_rl_arguments, train_rl_command
 from hapticsim.systems.ar10.nn_data import config_from_counts, generate_nn_dataset
 from hapticsim.systems.ar10.tuning import TuneGlispConfig, load_session, make_source, start_session
 from hapticsim.tuning.session import GlispSession, atomic_write_json, format_cost, run_glisp_session
@@ -57,7 +58,8 @@ def calibrate_command(args: argparse.Namespace) -> int:
 # ----- train nn ------------------------------------------------------------------------------
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     defaults = NnTrainConfig()
-    parser.add_argument("target", choices=["nn"], help="what to train: nn, the NN force controller (Sec. IV)")
+    parser.add_argument("target", choices=["nn", "rl"],
+                        help="what to train: nn, the NN force controller (Sec. IV); rl, an SB3 policy on an env")
     parser.add_argument("--data", default=None, metavar="FILE.npz",
                         help="train on this data set; without it one is generated with --controller "
                              "and saved to --data-out")
@@ -82,11 +84,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=defaults.seed,
                         help="seed of the train/test split, initial weights and batch order "
                              f"(default: {defaults.seed})")
-    parser.add_argument("--out", default="nn_model.npz", metavar="FILE.npz",
-                        help="model file to write (default: ./nn_model.npz; the packaged default is "
-                             "regenerated with --out src/hapticsim/data/nn_default.npz)")
-    _add_rerun_option(parser, "the train and test loss per epoch (entities train/nn/*)")
+    parser.add_argument("--out", default=None, metavar="FILE.npz | DIR",
+                        help="nn: model file to write (default: ./nn_model.npz; the packaged default is "
+                             "regenerated with --out src/hapticsim/data/nn_default.npz); rl: the run's folder")
+    _add_rerun_option(parser, "the learning curve (nn: train and test loss per epoch, train/nn/*; "
+                              "rl: evaluation reward, train/rl/*)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    add_train_rl_arguments(parser)
 
 
 def data_path_for(model_path: Path) -> Path:
@@ -114,11 +118,17 @@ def send_training_history(recorder: Recorder, history: dict[str, list[float]], p
 
 def train_command(args: argparse.Namespace) -> int:
     """`hapticsim train nn`: generate (or load) the data set of Sec. IV, train, save the model.
+    (`hapticsim train rl`: `hapticsim.rl.command`.)
 
     Both files are written atomically: Ctrl-C leaves no half-written file, and an
     interruption during training keeps the finished data set (exit 130).
     """
-    out = Path(args.out)
+    if args.target == "rl":
+        return train_rl_command(args)
+    given = [f"--{k.replace('_', '-')}" for k, v in RL_OPTIONS.items() if getattr(args, k, v) != v]
+    if given:
+        raise ConfigError(f"{', '.join(given)}: options of `train rl`, not of `train nn`")
+    out = Path(args.out or "nn_model.npz")
     for option, path in (("--out", out), ("--data-out", Path(args.data_out or out)),
                          ("--rerun", Path(args.rerun or out))):
         if not path.parent.is_dir():
