@@ -1,9 +1,10 @@
 """Grasp-force controllers (gain schedulers of Eq. 9 of the AR10 paper) and the hand law.
 
 `make_force_controller(spec, dt_s)` builds a `ForceController` from a short spec:
-"heuristic", "fuzzy", "pid", "nn", or "<name>:PATH" for the names that load saved
+"heuristic", "fuzzy", "pid", "nn", "rl", or "<name>:PATH" for the names that load saved
 parameters ("heuristic:PATH.json" holds HeuristicParams, "fuzzy:PATH.json" FuzzyParams,
-"nn:PATH.npz" a trained network of Sec. IV; plain "nn" loads the packaged default model).
+"nn:PATH.npz" a trained network of Sec. IV; plain "nn" loads the packaged default model;
+"rl:DIR" a policy directory of `hapticsim train rl`, plain "rl" the packaged one).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from hapticsim.controllers.fuzzy import (
 )
 from hapticsim.controllers.heuristic import HeuristicController, HeuristicParams, heuristic_gain
 from hapticsim.controllers.nn import NnForceController, NnModel
+from hapticsim.controllers.policy import AR10_ENV_ID, PolicyForceController, default_policy_dir
 from hapticsim.controllers.pid import PidGains, PidGainScheduler, PidLaw, PidSigmaController
 from hapticsim.controllers.synergy import (
     FINGER_JOINTS,
@@ -77,6 +79,9 @@ FORCE_CONTROLLERS: dict[str, _Entry] = {
     "pid": _Entry(lambda p, dt: PidSigmaController(dt_s=dt)),
     "pid_gains": _Entry(lambda p, dt: PidGainScheduler(dt_s=dt)),
     "nn": _Entry(lambda p, dt: NnForceController(p, dt), params_from_file=NnModel.load, file_hint="PATH.npz"),
+    "rl": _Entry(lambda p, dt: p(dt) if p is not None else PolicyForceController.from_dir(
+        default_policy_dir(AR10_ENV_ID), dt),
+        params_from_file=lambda d: lambda dt: PolicyForceController.from_dir(d, dt), file_hint="DIR"),
 }
 
 
@@ -94,8 +99,9 @@ def make_force_controller(spec: str, dt_s: float) -> ForceController:
         if not entry.loads_files:
             raise ValueError(f"force controller {name!r} takes no parameter file, got {spec!r}")
         file = Path(path)
-        if not file.is_file():
-            raise ValueError(f"parameter file {str(file)!r} of spec {spec!r} does not exist")
+        if not (file.is_dir() if entry.file_hint == "DIR" else file.is_file()):
+            what = "folder" if entry.file_hint == "DIR" else "file"
+            raise ValueError(f"parameter {what} {str(file)!r} of spec {spec!r} does not exist")
         if entry.params_from_file is not None:
             params = entry.params_from_file(file)
         else:

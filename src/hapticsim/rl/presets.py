@@ -5,7 +5,7 @@ policy runs as that system's controller in its bench.
 |---|---|---|---|
 | AR10Tripod-v0, role force_controller | obs 0-6 (no sigma_input) | role=force_controller | `--controllers rl` (a `ForceController`) |
 | AR10Tripod-v0, role person | all 8 obs | role=person | (train only: the person has no bench row) |
-| FingerExplore-v0 | obs 0, 2, 3 (F_N, eps, d eps/dt); S_v fixed at 0.45 mm | object=bulb, target_force=0.6 | fig5's force law `rl` |
+| FingerExplore-v0 | obs 0, 2, 3 (F_N, eps, d eps/dt); S_v fixed at 0.45 mm | object=bulb, target_force=0.6, stage=handheld (fig5) | fig5's force law `rl` |
 | RMLGlove-v0 | all 15 obs (with the prediction) | observe_prediction=True | assist trial `rl` |
 
 View "full" trains on the env's whole observation and action (no bench adapter).
@@ -51,7 +51,7 @@ def preset_for(env_id: str, env_kwargs: dict[str, Any], view: str) -> PolicyPres
         obs = tuple(AR10_CONTROLLER_OBS) if kwargs["role"] == "force_controller" and view == "controller" else None
         return PolicyPreset(obs, {}, kwargs)
     if name == "FingerExplore-v0":
-        kwargs = {"object": "bulb", "target_force": 0.6, **env_kwargs}
+        kwargs = {"object": "bulb", "target_force": 0.6, "stage": "handheld", **env_kwargs}
         if view == "full":
             return PolicyPreset(None, {}, kwargs, {"k_max": K_MAX})
         return PolicyPreset(tuple(FINGER_LAW_OBS), {1: finger_step_action(FINGER_BENCH_STEP_MM)}, kwargs,

@@ -54,10 +54,16 @@ class TrainRlConfig:
         n_envs: parallel envs (SubprocVecEnv when > 1).
         seed: seed of the model and of the training envs (env k starts at seed + k).
         env_kwargs: passed to `gymnasium.make` over the preset's defaults.
+        algo_kwargs: passed to the SB3 algorithm (e.g. n_steps, batch_size); {}: SB3's defaults.
         view: "controller" (what the bench adapter supplies, `rl.presets`) or "full".
         eval_freq: timesteps between evaluations; eval_episodes: episodes per evaluation.
         checkpoint_freq: timesteps between checkpoints.
         normalize: VecNormalize observations and rewards (statistics saved with the model).
+        max_wall_s: stop (as if finished) once training has run this long [s], None: no
+            limit; the metadata records the timesteps reached, which ``--timesteps`` then
+            reproduces without the limit.
+        torch_threads: torch's intra-op threads (1: the small MLPs gain nothing from more
+            and the env steps compete with them on a shared machine).
         command: the command line, for the metadata.
     """
 
@@ -67,11 +73,14 @@ class TrainRlConfig:
     n_envs: int = 1
     seed: int = 0
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
     view: str = "controller"
     eval_freq: int = 10_000
     eval_episodes: int = 3
     checkpoint_freq: int = 10_000
     normalize: bool = True
+    max_wall_s: float | None = None
+    torch_threads: int = 1
     command: str = ""
 
     def __post_init__(self) -> None:
@@ -83,11 +92,13 @@ class TrainRlConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"{name} must be an int >= 1, got {value!r}")
+        if self.max_wall_s is not None and not (math.isfinite(self.max_wall_s) and self.max_wall_s > 0):
+            raise ConfigError(f"the wall-time limit must be > 0 s, got {self.max_wall_s!r}")
 
     def comparable(self) -> dict[str, Any]:
         """The fields a resumed run must share with the stored one."""
         return {k: v for k, v in asdict(self).items() if k in ("env_id", "algo", "n_envs", "seed", "env_kwargs",
-                                                                 "view", "normalize")}
+                                                                 "algo_kwargs", "view", "normalize")}
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any], obs_indices, fixed_actions) -> gym.Env:
@@ -176,7 +187,10 @@ class _Run:
         from stable_baselines3 import PPO, SAC, TD3  # SB3 + torch: imported by training only (start-up cost)
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
+        import torch  # with SB3, training only
+
         cfg = self.config
+        torch.set_num_threads(cfg.torch_threads)
         factory = functools.partial(make_env, cfg.env_id, self.env_kwargs, self.preset.obs_indices,
                                     self.preset.fixed_actions)
         venv = SubprocVecEnv([factory] * cfg.n_envs) if cfg.n_envs > 1 else DummyVecEnv([factory])
@@ -189,7 +203,10 @@ class _Run:
         else:
             if cfg.normalize:
                 venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0)
-            model = algo("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0)
+            try:
+                model = algo("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **cfg.algo_kwargs)
+            except TypeError as exc:
+                raise ConfigError(f"--algo-kwargs: {exc}") from None
         self.venv, self.model = venv, model
         self.vecnorm = venv if cfg.normalize else None
         self.eval_env = make_env(cfg.env_id, self.env_kwargs, self.preset.obs_indices, self.preset.fixed_actions)
@@ -275,6 +292,10 @@ def train_rl(config: TrainRlConfig, out: str | Path, resume: bool = False, progr
         def _on_step(self) -> bool:
             bar.update(self.model.n_envs)
             run.state["timesteps"] = int(self.num_timesteps)
+            if config.max_wall_s is not None and \
+                    run.state["wall_s"] + time.perf_counter() - self.clock >= config.max_wall_s:
+                report(f"\nwall-time limit {config.max_wall_s:g} s reached at {self.num_timesteps} timesteps")
+                return False
             if self.num_timesteps - self.last_eval >= config.eval_freq:
                 self.last_eval = self.num_timesteps
                 self._tick_wall()

@@ -39,6 +39,7 @@ from hapticsim.bench.options import csv_list
 from hapticsim.bench.report import format_table, group, mean_sd, metric_values
 from hapticsim.bench.runner import Trial, TrialResult, make_trials, read_results
 from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS
+from hapticsim.controllers.policy import FINGER_ENV_ID, PolicyForceLaw, default_policy_dir
 from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.fidelity import calibrate_depth, load, slide
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES
@@ -176,7 +177,8 @@ def run_finger_trial(trial: Trial, want_signals: bool) -> TrialResult:
     if isinstance(spec, ForceLawSpec):
         pid = spec.gains
         setup = ExplorationSetup(object=case["object"], target_force_n=FIG5_TARGET_N, stage=case["stage"],
-                                 force_law=spec.law, step_mm=0.45, max_steps=case["max_steps"], **variant)
+                                 force_law=spec.law, policy_dir=spec.policy, step_mm=0.45,
+                                 max_steps=case["max_steps"], **variant)
     elif spec.closed_loop:
         setup = ExplorationSetup(object=case["object"], target_force_n=case["target"], stage=case["stage"],
                                  target_velocity_mm_per_s=case["value"], max_steps=case["max_steps"], **variant)
@@ -220,6 +222,9 @@ class FingerBench:
         parser.add_argument("--pid-grid", type=csv_list(str), default=[f"{kp:g}/{ki:g}/{kd:g}" for kp, ki, kd in PID_GRID],
                             help="PID gain sets kp/ki/kd searched on the bulb for Fig. 5 (default: 12 sets, "
                                  "kp 1,2,4 x ki 1,4 x kd 0,0.02)")
+        parser.add_argument("--rl", type=csv_list(str), default=[], metavar="SPEC",
+                            help="learned force laws run in the fig5 part beside fuzzy and PID: rl (the "
+                                 "packaged policy) | rl:DIR (from `hapticsim train rl`); default: none")
         parser.add_argument("--max-steps", type=int, default=1000,
                             help="the longest exploration in 100 Hz periods (default: 1000 = 10 s)")
         parser.add_argument("--fig5-seeds", type=int, default=3,
@@ -255,6 +260,11 @@ class FingerBench:
             raise ConfigError(f"--explorations must be within 1..30, got {args.explorations}")
         for g in args.pid_grid:
             parse_force_law(f"pid:{g}")
+        for text in getattr(args, "rl", []):
+            spec = parse_force_law(text)
+            if spec.law != "rl":
+                raise ConfigError(f"--rl {text!r}: expected rl or rl:DIR")
+            PolicyForceLaw.from_dir(spec.policy or default_policy_dir(FINGER_ENV_ID))  # fails early, one line
         if args.normal_angle not in NORMAL_ANGLE_METHODS:
             raise ConfigError(f"unknown normal angle {args.normal_angle!r}; valid: {', '.join(NORMAL_ANGLE_METHODS)}")
         if not (math.isfinite(args.alpha_k) and 0.0 < args.alpha_k <= 10.0):
@@ -290,6 +300,7 @@ class FingerBench:
             trials += [t for t in make_trials("finger", [ADAPTIVE], cases, seeds) if t.key not in known]
         if "fig5" in args.parts:
             laws = [str(ForceLawSpec("fuzzy"))] + [str(parse_force_law(f"pid:{g}")) for g in args.pid_grid]
+            laws += [str(parse_force_law(text)) for text in getattr(args, "rl", [])]
             cases = [{"part": "fig5", "object": o, "stage": stage, "max_steps": args.max_steps, **variant}
                      for o in (FIG5_TRAIN_OBJECT, FIG5_TEST_OBJECT)]
             trials += make_trials("finger", laws, cases, range(args.fig5_seeds))
@@ -427,13 +438,15 @@ def summarize_fig5(records) -> str:
         return ""
     n_candidates = len({law for law, _ in by if _tuned_pid(law)})
     rows = []
-    for law, paper in (("fuzzy", PAPER_FIG5["fuzzy"]), (best, PAPER_FIG5["pid"])):
+    learned = sorted({law for law, _ in by if getattr(parse_controller(law), "law", None) == "rl"})
+    for law, paper in (("fuzzy", PAPER_FIG5["fuzzy"]), (best, PAPER_FIG5["pid"]), *((r, None) for r in learned)):
         if law is None:
             continue
         train = by.get((law, FIG5_TRAIN_OBJECT), [])
         test = by.get((law, FIG5_TEST_OBJECT), [])
         rows.append([law, mean_sd(metric_values(train, "mse_n2"), 4), mean_sd(metric_values(test, "sd_force_n"), 3),
-                     mean_sd(metric_values(test, "mse_n2"), 4), f"{paper[0]:.2f} / {paper[1]:.4f}"])
+                     mean_sd(metric_values(test, "mse_n2"), 4),
+                     "-" if paper is None else f"{paper[0]:.2f} / {paper[1]:.4f}"])
     return format_table(["method (params from the bulb)", "bulb MSE [N^2]", "plate no. 25 SD [N]",
                          "plate no. 25 MSE [N^2]", "paper SD / MSE"], rows,
                         title=f"Fig. 5: fuzzy vs PID, tuned on the bulb, tested on plate no. 25 "

@@ -36,6 +36,7 @@ from hapticsim.controllers.exploration import (
 )
 from hapticsim.controllers.mamdani import MamdaniParams, adapt_params
 from hapticsim.controllers.pid import PidGains
+from hapticsim.controllers.policy import FINGER_ENV_ID, PolicyForceLaw, default_policy_dir
 from hapticsim.errors import ConfigError
 from hapticsim.systems.finger.plant import FingerMujocoPlant
 from hapticsim.systems.finger.task import ExplorationTask, ExplorationTaskParams
@@ -53,7 +54,7 @@ __all__ = [
 SESSION_STEPS_MM = (0.35, 0.45, 0.55)
 #: Our stand-in for platform-b's 0/30/60 deg: the area explored, as a stage offset [mm].
 AREA_X_MM = (-8.0, 0.0, 8.0)
-FORCE_LAW_NAMES = ("fuzzy", "pid")
+FORCE_LAW_NAMES = ("fuzzy", "pid", "rl")
 #: An exploration counts (Table 4 averages, Algorithm 3) only with this much stable data [s]:
 #: one that never settles or ends within a second of settling (it started off the object,
 #: or slid off at once) has no stable data to speak of ("only the data when the force
@@ -69,7 +70,9 @@ class ExplorationSetup:
         object: a `FINGER_OBJECTS` name.
         target_force_n: F_d [N].
         stage: "fixed" | "random" | "handheld" (Sec. 4.1: the objects were held by hand).
-        force_law: "fuzzy" (Sec. 3.4) or "pid" (the baseline of Fig. 5).
+        force_law: "fuzzy" (Sec. 3.4), "pid" (the baseline of Fig. 5) or "rl" (a policy
+            of `hapticsim train rl` as the law, `controllers.policy.PolicyForceLaw`).
+        policy_dir: the "rl" law's policy directory (None: the packaged one).
         step_mm: fixed S_v [mm] (open loop), used when `target_velocity_mm_per_s` is None.
         target_velocity_mm_per_s: v_d of Algorithm 1, or None for open-loop S_v.
         area_x_mm: which area of the object (stage offset, see the module docstring).
@@ -84,6 +87,7 @@ class ExplorationSetup:
     target_force_n: float = 0.6
     stage: str = "handheld"
     force_law: str = "fuzzy"
+    policy_dir: str | None = None
     step_mm: float = 0.45
     target_velocity_mm_per_s: float | None = None
     area_x_mm: float = 0.0
@@ -135,7 +139,12 @@ def make_controller(setup: ExplorationSetup, task: ExplorationTask, fuzzy_params
     dt = task.dt_s
     if fuzzy_params is None:
         fuzzy_params = MamdaniParams(alpha_k=setup.alpha_k)
-    law = FuzzyForceLaw(fuzzy_params, dt_s=dt) if setup.force_law == "fuzzy" else PidForceLaw(pid_gains, dt_s=dt)
+    if setup.force_law == "rl":
+        law = PolicyForceLaw.from_dir(setup.policy_dir or default_policy_dir(FINGER_ENV_ID), dt_s=dt)
+    elif setup.force_law == "fuzzy":
+        law = FuzzyForceLaw(fuzzy_params, dt_s=dt)
+    else:
+        law = PidForceLaw(pid_gains, dt_s=dt)
     if setup.target_velocity_mm_per_s is None:
         steps_src = OpenLoopStep(setup.step_mm)
     else:

@@ -64,7 +64,8 @@ class FingerRun:
         self.law = parse_force_law(args.law)
         ExplorationTaskParams(target_force_n=args.target)  # checks F_d before the model loads
         return ExplorationSetup(object=args.object, target_force_n=args.target, stage=args.stage,
-                                force_law=self.law.law, step_mm=args.step, target_velocity_mm_per_s=args.velocity,
+                                force_law=self.law.law, policy_dir=self.law.policy, step_mm=args.step,
+                                target_velocity_mm_per_s=args.velocity,
                                 area_x_mm=args.area, max_steps=args.max_steps, normal_angle=args.normal_angle,
                                 alpha_k=args.alpha_k)
 

@@ -9,6 +9,7 @@ dispatches on the spec's type:
 | ``none`` | `NoController()` | fidelity (the simulator alone) |
 | ``fuzzy-adaptive`` / ``fuzzy-fixed`` | `FuzzySession(adaptive)` | table4 / adaptive (Algorithm 3 on / off) |
 | ``fuzzy`` / ``pid`` / ``pid:kp/ki/kd`` | `ForceLawSpec(law, gains)` | fig5 (Sec. 3.4 / Fig. 5) |
+| ``rl`` / ``rl:DIR`` | `ForceLawSpec("rl", policy=DIR)` | fig5 (a learned law, `hapticsim train rl`) |
 | ``open-loop`` / ``velocity-pid`` | `VelocityMode(closed_loop)` | table6 (fixed S_v / Algorithm 1) |
 
 `str(parse_controller(text)) == text` for every canonical text (gains printed with
@@ -26,7 +27,7 @@ from hapticsim.errors import ConfigError
 __all__ = ["NoController", "FuzzySession", "ForceLawSpec", "VelocityMode", "ControllerSpec", "parse_controller",
            "parse_force_law", "FORCE_LAW_HELP"]
 
-FORCE_LAW_HELP = "fuzzy | pid | pid:kp/ki/kd (three numbers >= 0, e.g. pid:4/4/0.02)"
+FORCE_LAW_HELP = "fuzzy | pid | pid:kp/ki/kd (three numbers >= 0, e.g. pid:4/4/0.02) | rl | rl:DIR"
 
 
 @dataclass(frozen=True)
@@ -49,19 +50,25 @@ class FuzzySession:
 
 @dataclass(frozen=True)
 class ForceLawSpec:
-    """The force law giving K (Sec. 3.4): "fuzzy" (Mamdani FIS) or "pid" with `gains`
-    (None: `PidForceLaw`'s defaults)."""
+    """The force law giving K (Sec. 3.4): "fuzzy" (Mamdani FIS), "pid" with `gains`
+    (None: `PidForceLaw`'s defaults), or "rl" with `policy` (a policy directory; None: the
+    packaged one)."""
 
     law: str = "fuzzy"
     gains: PidGains | None = None
+    policy: str | None = None
 
     def __post_init__(self) -> None:
-        if self.law not in ("fuzzy", "pid"):
+        if self.law not in ("fuzzy", "pid", "rl"):
             raise ConfigError(f"unknown force law {self.law!r}; valid: {FORCE_LAW_HELP}")
-        if self.law == "fuzzy" and self.gains is not None:
-            raise ConfigError("the fuzzy force law takes no PID gains")
+        if self.law != "pid" and self.gains is not None:
+            raise ConfigError(f"the {self.law} force law takes no PID gains")
+        if self.law != "rl" and self.policy is not None:
+            raise ConfigError(f"the {self.law} force law takes no policy")
 
     def __str__(self) -> str:
+        if self.law == "rl":
+            return "rl" if self.policy is None else f"rl:{self.policy}"
         if self.gains is None:
             return self.law
         g = self.gains
@@ -82,7 +89,7 @@ ControllerSpec = Union[NoController, FuzzySession, ForceLawSpec, VelocityMode]
 
 _FIXED: dict[str, ControllerSpec] = {str(s): s for s in (
     NoController(), FuzzySession(True), FuzzySession(False), ForceLawSpec("fuzzy"), ForceLawSpec("pid"),
-    VelocityMode(False), VelocityMode(True))}
+    ForceLawSpec("rl"), VelocityMode(False), VelocityMode(True))}
 
 
 def parse_force_law(text: str) -> ForceLawSpec:
@@ -90,6 +97,8 @@ def parse_force_law(text: str) -> ForceLawSpec:
     law, sep, gains = text.strip().partition(":")
     if not sep:
         return ForceLawSpec(law)
+    if law == "rl" and gains:
+        return ForceLawSpec("rl", policy=gains)
     if law != "pid":
         raise ConfigError(f"bad force law {text!r}; valid: {FORCE_LAW_HELP}")
     try:
@@ -105,6 +114,6 @@ def parse_controller(text: str) -> ControllerSpec:
     """The spec of a finger trial's controller text (see the module docstring)."""
     if text in _FIXED:
         return _FIXED[text]
-    if text.startswith("pid:"):
+    if text.startswith(("pid:", "rl:")):
         return parse_force_law(text)
-    raise ConfigError(f"unknown finger controller {text!r}; valid: {', '.join(_FIXED)}, pid:kp/ki/kd")
+    raise ConfigError(f"unknown finger controller {text!r}; valid: {', '.join(_FIXED)}, pid:kp/ki/kd, rl:DIR")

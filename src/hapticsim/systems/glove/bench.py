@@ -54,8 +54,10 @@ from hapticsim.systems.glove.frames import GLOVE_DIGITS
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
 from hapticsim.systems.glove.predictor import GlovePredictor
+from hapticsim.controllers.policy import default_policy_dir
+from hapticsim.systems.glove.policy_assist import GLOVE_ENV_ID, PolicyAssist
 from hapticsim.systems.glove.specs import ASSIST_MODES, AssistSpec, GlovePrediction, HustPrediction, \
-    parse_trial_spec
+    PolicyAssistSpec, is_assist_trial, parse_trial_spec
 
 PARTS: tuple[str, ...] = ("hust", "glove", "assist")
 #: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
@@ -132,7 +134,7 @@ def _assist_predictor(seed: int, trials_per_object: int) -> GlovePredictor:
 TRUTH_METRICS: tuple[str, ...] = ("completed", "completion_time_s", "final_error_deg")
 
 
-def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
+def run_assist_trial(trial: Trial, spec: AssistSpec | PolicyAssistSpec, want_signals: bool,
                      make_plant: Callable[..., Any] = GloveMujocoPlant) -> TrialResult:
     """One reach of an impaired wearer in the glove (SEAs connected), assisted by Eq. 22 or not.
 
@@ -147,16 +149,23 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
     `truth`, `TRUTH_METRICS` (absent without one): `completed`, `completion_time_s` (mean true
     MCP error within the tolerance, from motion onset) and `final_error_deg` (true MCP angles at
     the end); their names predate the truth split and are pinned by the golden test.
+    A `PolicyAssistSpec` runs the same reach with a trained policy commanding the motors
+    from the frame and P(grasp) (`policy_assist.PolicyAssist`; its w is logged as 0).
     ``make_plant(control_dt_s=, hand=)`` builds the glove plant (a `Plant[GloveFrame,
     GloveCommand]` with ``ctrl_low``/``ctrl_high``; default the MuJoCo one).
     """
     case = trial.case_dict
     wearer = SimulatedWearer(float(case["impairment"]))
     plant = make_plant(control_dt_s=0.05, hand=wearer)
-    assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
-                                     plant.ctrl_low, plant.ctrl_high)  # fmt: skip
     predictor = _assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
-    loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted)
+    if isinstance(spec, PolicyAssistSpec):
+        policy = PolicyAssist.from_dir(spec.policy or default_policy_dir(GLOVE_ENV_ID), plant.ctrl_low, plant.ctrl_high)
+        loop = GloveAssistLoop(plant, predictor)
+    else:
+        policy = None
+        assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
+                                         plant.ctrl_low, plant.ctrl_high)  # fmt: skip
+        loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted)
     rng = np.random.default_rng(trial.seed)
     frame = loop.reset(seed=int(rng.integers(2**31)))
     truth = plant.truth
@@ -169,7 +178,7 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
     w_log, predicted = np.zeros(n), np.zeros(n, dtype=np.int64)
     done_s = math.nan
     for i in range(n):
-        tick = loop.step()
+        tick = loop.step(None if policy is None else policy.command(loop.frame, loop.probabilities))
         frame = tick.frame
         time_s[i], pot[i], sea[i], motor[i] = frame.time_s, frame.mcp_rad, frame.sea_rad, frame.motor_rad
         torque[i], w_log[i], predicted[i] = frame.sea_torque_nm, tick.w, tick.predicted
@@ -317,6 +326,9 @@ class GloveBench:
         parser.add_argument("--assist-train-trials", type=positive_int, default=2,
                             help="recordings per object of the healthy subject the assist's predictor "
                                  "is trained on (default 2)")
+        parser.add_argument("--rl", type=csv_list(str), default=[], metavar="SPEC",
+                            help="trained policies run in the assist part beside the Eq. 22 modes: rl (the "
+                                 "packaged policy) | rl:DIR (from `hapticsim train rl`); default: none")
         parser.add_argument("--figures", default=None, metavar="DIR",
                             help="directory for the PNG figures (default: beside --out, else ./bench_glove_figures)")
         parser.add_argument("--no-figures", action="store_true", help="write no figures")
@@ -327,6 +339,11 @@ class GloveBench:
         if bad or len(set(args.parts)) != len(args.parts):
             raise ConfigError(f"unknown or repeated part(s) {bad or args.parts}; valid: {', '.join(PARTS)}")
         check_assist_options(args.grasps, args.impairments, args.episode, args.completion_tol)
+        for text in getattr(args, "rl", []):
+            spec = parse_trial_spec(text)
+            if not isinstance(spec, PolicyAssistSpec):
+                raise ConfigError(f"--rl {text!r}: expected rl or rl:DIR")
+            PolicyAssist.from_dir(spec.policy or default_policy_dir(GLOVE_ENV_ID), np.zeros(5), np.ones(5))
         if args.glove_split not in SPLITS:
             raise ConfigError(f"unknown --glove-split {args.glove_split!r}; valid: {', '.join(SPLITS)}")
         if args.hust_objects * args.hust_trials < 2:
@@ -348,7 +365,8 @@ class GloveBench:
         if "assist" in args.parts:
             cases = [assist_case(g, i, args.episode, args.completion_tol, args.data_seed, args.assist_train_trials)
                      for i in args.impairments for g in args.grasps]  # fmt: skip
-            trials += make_trials("glove", [str(AssistSpec(False)), str(AssistSpec(True))], cases, range(args.seeds))
+            modes = [str(AssistSpec(False)), str(AssistSpec(True))] + [str(parse_trial_spec(t)) for t in args.rl]
+            trials += make_trials("glove", modes, cases, range(args.seeds))
         return trials, run_glove_bench_trial
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
@@ -357,7 +375,7 @@ class GloveBench:
                  "data and the paper's glove recordings are not available). See README, 'hapticsim bench glove'."]
         hust = [r for r in records if r.get("controller") == str(HustPrediction()) and r.get("status") == "ok"]
         glove = [r for r in records if r.get("controller") == str(GlovePrediction()) and r.get("status") == "ok"]
-        assist = [r for r in records if r.get("controller") in ASSIST_MODES]
+        assist = [r for r in records if is_assist_trial(r.get("controller"))]
         if hust:
             parts.append(table_i_text(hust))
         if hust or glove:
@@ -486,7 +504,8 @@ def glove_rates(glove: list[dict]) -> tuple[np.ndarray, np.ndarray]:
 def assist_text(assist: list[dict]) -> str:
     rows = []
     by = group(assist, lambda r: (r["case"]["impairment"], r["controller"]))
-    for (impairment, mode), recs in sorted(by.items(), key=lambda kv: (kv[0][0], ASSIST_MODES.index(kv[0][1]))):
+    modes = [*ASSIST_MODES, *sorted({r["controller"] for r in assist} - set(ASSIST_MODES))]
+    for (impairment, mode), recs in sorted(by.items(), key=lambda kv: (kv[0][0], modes.index(kv[0][1]))):
         done = metric_values(recs, "completed")
         rows.append([f"{impairment:g}", mode, f"{100 * done.mean():.0f} % ({int(done.sum())}/{done.size})",
                      _ms(metric_values(recs, "completion_time_s")), _ms(metric_values(recs, "final_error_deg"), 1),
@@ -502,9 +521,9 @@ def assist_text(assist: list[dict]) -> str:
               f"/ {SEA_ARM_M * 1e3:.0f} mm (mean ± SD over grasps x seeds)")]  # fmt: skip
     rows = []
     for (grasp, impairment), recs in group(assist, lambda r: (r["case"]["grasp"], r["case"]["impairment"])).items():
-        cells = {m: metric_values([r for r in recs if r["controller"] == m], "final_error_deg") for m in ASSIST_MODES}
-        rows.append([grasp, f"{impairment:g}"] + [_ms(cells[m], 1) for m in ASSIST_MODES])
-    parts.append(format_table(["grasp", "impairment"] + [f"final error [deg] {m}" for m in ASSIST_MODES], rows,
+        cells = {m: metric_values([r for r in recs if r["controller"] == m], "final_error_deg") for m in modes}
+        rows.append([grasp, f"{impairment:g}"] + [_ms(cells[m], 1) for m in modes])
+    parts.append(format_table(["grasp", "impairment"] + [f"final error [deg] {m}" for m in modes], rows,
                               title="\nPer grasp"))
     if errors:
         parts.append(f"{errors} assist trial(s) failed")

@@ -5,6 +5,7 @@ stored in `Trial.controller` (results files, ``--resume`` and the golden keys us
     "predict_glove"  GlovePrediction    Sec. III-B on MuJoCo glove recordings (Fig. 11)
     "assisted"       AssistSpec(True)   Eq. 22 with w = P(predicted grasp), K = 2.5
     "unassisted"     AssistSpec(False)  w = 0, K = 1: a glove that follows the finger
+    "rl", "rl:DIR"   PolicyAssistSpec   a policy of `hapticsim train rl` commands the motors
 """
 
 from __future__ import annotations
@@ -46,7 +47,18 @@ class AssistSpec:
         return "assisted" if self.assisted else "unassisted"
 
 
-GloveTrialSpec = Union[HustPrediction, GlovePrediction, AssistSpec]
+@dataclass(frozen=True)
+class PolicyAssistSpec:
+    """One reach like `AssistSpec`'s with a trained policy commanding the motors
+    (`systems.glove.policy_assist`); ``policy``: its directory, None: the packaged one."""
+
+    policy: str | None = None
+
+    def __str__(self) -> str:
+        return "rl" if self.policy is None else f"rl:{self.policy}"
+
+
+GloveTrialSpec = Union[HustPrediction, GlovePrediction, AssistSpec, PolicyAssistSpec]
 
 #: Every spec, by the string it prints to.
 SPECS: dict[str, GloveTrialSpec] = {str(s): s for s in (HustPrediction(), GlovePrediction(), AssistSpec(False),
@@ -54,9 +66,16 @@ SPECS: dict[str, GloveTrialSpec] = {str(s): s for s in (HustPrediction(), GloveP
 ASSIST_MODES: tuple[str, ...] = (str(AssistSpec(False)), str(AssistSpec(True)))
 
 
+def is_assist_trial(text: str | None) -> bool:
+    """Whether a `Trial.controller` string is an assist-part trial (Eq. 22 modes or a policy)."""
+    return text in ASSIST_MODES or (text is not None and (text == "rl" or text.startswith("rl:")))
+
+
 def parse_trial_spec(text: str) -> GloveTrialSpec:
     """The spec a `Trial.controller` string names; ConfigError listing the valid ones."""
+    if text == "rl" or (text.startswith("rl:") and len(text) > 3):
+        return PolicyAssistSpec(text[3:] or None)
     try:
         return SPECS[text]
     except KeyError:
-        raise ConfigError(f"unknown glove bench trial kind {text!r}; valid: {', '.join(SPECS)}") from None
+        raise ConfigError(f"unknown glove bench trial kind {text!r}; valid: {', '.join(SPECS)}, rl, rl:DIR") from None
