@@ -180,7 +180,9 @@ class PolicyForceController:
     Each call rebuilds the env's observation entries `AR10_CONTROLLER_OBS` from what a
     force controller sees: F_ref = reference_n[0] (the thumb's reference in every
     `finger_references` mode), ‖f_i‖, and d‖f_i‖/dt from the same 5 Hz `RateEstimator`
-    the task uses; the action maps to gains as the env does, K = (a + 1) / 2 * max_gain.
+    the task uses, fed the same samples: the task's estimator starts with the first frame
+    after reset, so the reset frame (the first call) gives rate 0 and is not a sample. The
+    action maps to gains as the env does, K = (a + 1) / 2 * max_gain.
     """
 
     name = "rl"
@@ -189,6 +191,7 @@ class PolicyForceController:
         self.policy = policy
         self.max_gain = float(policy.metadata.get("env_kwargs", {}).get("max_gain", 1.0))
         self.rates = RateEstimator(dt_s, cutoff_hz=5.0, shape=(3,))
+        self._reset_frame = True
 
     @classmethod
     def from_dir(cls, directory: str | Path, dt_s: float) -> "PolicyForceController":
@@ -201,11 +204,15 @@ class PolicyForceController:
 
     def reset(self) -> None:
         self.rates.reset()
+        self._reset_frame = True
 
     def __call__(self, reference_n: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         reference, force = tripod_inputs(reference_n, force_n)
         ref = float(reference if reference.shape == () else reference[0])
-        rates = self.rates.update(force)
+        if self._reset_frame:
+            self._reset_frame, rates = False, np.zeros(3)
+        else:
+            rates = self.rates.update(force)
         obs = np.clip(np.concatenate([[ref], force, rates]), [0, 0, 0, 0, -100, -100, -100],
                       [40, 70, 70, 70, 100, 100, 100]).astype(np.float32)
         return (self.policy(obs) + 1.0) * 0.5 * self.max_gain

@@ -18,7 +18,7 @@ from gymnasium import spaces
 from hapticsim.errors import ConfigError
 
 
-class PolicyView(gym.Wrapper):
+class PolicyView(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Observation entries `obs_indices` of `env`; the actions not in `fixed_actions`.
 
     Observation space: `Box(low[obs_indices], high[obs_indices])` of the env's.
@@ -28,7 +28,8 @@ class PolicyView(gym.Wrapper):
 
     def __init__(self, env: gym.Env, obs_indices: Sequence[int] | None = None,
                  fixed_actions: Mapping[int, float] | None = None) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, obs_indices=obs_indices, fixed_actions=fixed_actions)
+        gym.Wrapper.__init__(self, env)
         obs_space, act_space = env.observation_space, env.action_space
         if not isinstance(obs_space, spaces.Box) or not isinstance(act_space, spaces.Box):
             raise ConfigError("PolicyView needs Box observation and action spaces")

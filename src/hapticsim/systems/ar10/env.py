@@ -60,8 +60,12 @@ class Ar10TripodEnv(gym.Env):
     | 7 | sigma_input of the last period | -0.5 | 0.5 | 1 |
 
     ## Rewards
-    `reward = tracking + drop` with tracking = -abs(‖f_T‖ - F_ref) [N] each step and
-    drop = -`drop_penalty` on the step the grasp is lost; both terms are in `info`.
+    `reward = tracking + drop` with tracking = -abs(‖f_T‖ - F_ref) [N] each step and, on
+    the step the grasp is lost, drop = -`drop_penalty` - sum of F_ref over the rest of the
+    round [N]: the tracking term those steps would have had with the object gone (‖f_T‖ = 0),
+    so that the return is the bench's whole-round error plus the penalty and ending a round
+    early by dropping never pays (with the penalty alone it did: 10 N against about 0.03 N
+    per step for 1500 steps). Both terms are in `info`.
 
     ## Starting State
     `reset` performs the grasp phase of Sec. V-A with the built-in person and
@@ -97,7 +101,8 @@ class Ar10TripodEnv(gym.Env):
       per step under ``ar10/episode_<k>/`` and flushed at the next reset and by `close`.
 
     ## Version History
-    v0: first version. Episodes now end on the frame-based grasp-loss detector (the
+    v0: first version. The drop term charges the rest of the round (issue 12).
+    Episodes now end on the frame-based grasp-loss detector (the
     same trials as the truth's 2 cm drop, about 0.1 s apart); truth entries of `info`
     are renamed truth_* and present only on the sim backend.
     """
@@ -199,7 +204,11 @@ class Ar10TripodEnv(gym.Env):
         self._log()
         tracking = -abs(float(record.frame.force_magnitude_n[0]) - record.force_ref_n)
         terminated = self.task.dropped()
-        drop = -self.drop_penalty if terminated else 0.0
+        drop = 0.0
+        if terminated:
+            p = self.task.params
+            rest = sum(p.reference_at(k) for k in range(max(self.task.round_step, 0), p.round_steps))
+            drop = -self.drop_penalty - rest
         ended = self.task.round_done or END_OF_RECORDING in self.task.plant.status().faults
         truncated = ended and not terminated
         if terminated or truncated:

@@ -74,7 +74,10 @@ class FingerExploreEnv(gym.Env):
     ## Rewards
     `reward = force + leave` with force = -abs(F_N - F_d) [N] each step (the measured
     normal force, the sensed value the paper's MSE uses, Algorithm 2) and leave =
-    -`leave_penalty` on the step the episode terminates early; both terms are in `info`
+    -`leave_penalty` - F_d x (periods left of `max_steps`) on the step the episode
+    terminates early: the force term of the rest of the exploration with the contact gone
+    (F_N = 0), so that leaving early never pays (with the penalty alone it did: 10 N
+    against about 0.05 N per period for 1000 periods). Both terms are in `info`
     (`reward_force`, `reward_leave`).
 
     ## Starting State
@@ -116,7 +119,7 @@ class FingerExploreEnv(gym.Env):
     or the env closes).
 
     ## Version History
-    v0: first version.
+    v0: first version. The leave term charges the rest of the exploration (issue 12).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -206,7 +209,7 @@ class FingerExploreEnv(gym.Env):
         truncated = self.steps >= self.max_steps and not terminated
         state = tick.state
         reward_force = -abs(state.normal_force_n - self.target_force_n)
-        reward_leave = -self.leave_penalty if terminated else 0.0
+        reward_leave = -self.leave_penalty - self.target_force_n * (self.max_steps - self.steps) if terminated else 0.0
         self.recording.add(state.frame.time_s, normal_force_n=state.normal_force_n,
                            target_force_n=self.target_force_n, k=command.k, step_mm=command.step_mm,
                            contact_position_mm=state.position_mm)
