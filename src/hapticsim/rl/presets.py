@@ -3,7 +3,7 @@ policy runs as that system's controller in its bench.
 
 | env | view "controller" | env kwargs (defaults) | runs in the bench as |
 |---|---|---|---|
-| AR10Tripod-v0, role force_controller | obs 0-6 (no sigma_input) | role=force_controller | `--controllers rl` (a `ForceController`) |
+| AR10Tripod-v0, role force_controller | obs 0-6 (no sigma_input) | role=force_controller, max_gain=0.2 | `--controllers rl` (a `ForceController`) |
 | AR10Tripod-v0, role person | all 8 obs | role=person | (train only: the person has no bench row) |
 | FingerExplore-v0 | obs 0, 2, 3 (F_N, eps, d eps/dt); S_v fixed at 0.45 mm | object=bulb, target_force=0.6, stage=handheld (fig5) | fig5's force law `rl` |
 | RMLGlove-v0 | all 15 obs (with the prediction) | observe_prediction=True | assist trial `rl` |
@@ -47,7 +47,11 @@ def preset_for(env_id: str, env_kwargs: dict[str, Any], view: str) -> PolicyPres
         raise ConfigError(f"unknown --view {view!r}; valid: {', '.join(VIEWS)}")
     name = env_id.split("/")[-1]
     if name == "AR10Tripod-v0":
-        kwargs = {"role": "force_controller", **env_kwargs}
+        role = env_kwargs.get("role", "force_controller")
+        # The fuzzy controller's gains stay within 0.03-0.12 (a 30 s round); with the env's
+        # max_gain 1 the initial policy (a ~ 0: K ~ 0.5) and most random gains drop the object
+        # within 12 s, with 0.2 they hold it, so learning starts from a held grasp.
+        kwargs = {"role": role, **({"max_gain": 0.2} if role == "force_controller" else {}), **env_kwargs}
         obs = tuple(AR10_CONTROLLER_OBS) if kwargs["role"] == "force_controller" and view == "controller" else None
         return PolicyPreset(obs, {}, kwargs)
     if name == "FingerExplore-v0":
