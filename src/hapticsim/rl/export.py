@@ -48,7 +48,8 @@ def actor_layers(model) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str]:
     elif name == "TD3":
         layers, acts = _linear_layers(model.actor.mu)
         hidden, out = layers[:-1], layers[-1:]
-        acts.discard("tanh") if len(acts) > 1 else None
+        if len(acts) > 1:  # the final Tanh is the output squashing, not a hidden activation
+            acts.discard("tanh")
         output = "tanh"
     else:
         raise ConfigError(f"cannot export a {name} model; valid: PPO, SAC, TD3")
