@@ -166,7 +166,8 @@ class Ar10Bench:
 
         parser.add_argument("--controllers", type=csv_list(str), default=list(DEFAULT_CONTROLLERS),
                             help=f"force controller specs (default: {','.join(DEFAULT_CONTROLLERS)}; "
-                                 "'fuzzy:PATH.json' loads saved parameters)")
+                                 "'fuzzy:PATH.json' loads saved parameters; 'rl' the shipped policy of "
+                                 "`hapticsim train rl`, 'rl:DIR' another)")
         parser.add_argument("--objects", type=csv_list(str), default=list(AR10_OBJECTS),
                             help=f"objects (default: {','.join(AR10_OBJECTS)})")
         parser.add_argument("--users", type=csv_list(str), default=list(USER_PRESETS),
