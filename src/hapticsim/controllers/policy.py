@@ -99,8 +99,8 @@ class NumpyPolicy:
         if not npz.is_file() or not meta_file.is_file():
             zips = sorted(p.name for p in directory.glob("*.zip"))
             hint = (f"; it holds SB3 zip files ({', '.join(zips)}), which contain pickled data and are "
-                    "loaded only by `hapticsim train rl --resume` on the --out you name: export with "
-                    "`hapticsim train rl ... --export-only`" if zips else "")
+                    "loaded only by `hapticsim train rl --resume` on the --out you name; `hapticsim train rl` "
+                    "writes the policy files beside them at every new best evaluation" if zips else "")
             raise PolicyFileError(f"{str(directory)!r}: no {POLICY_NPZ} and {POLICY_JSON}{hint}")
         try:
             meta = json.loads(meta_file.read_text())
