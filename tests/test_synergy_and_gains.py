@@ -259,7 +259,7 @@ def test_factory_builds_every_registered_controller_and_rejects_unknown(tmp_path
             assert out.shape == () and out > 0  # sigma_input: below the reference, close
         else:
             assert isinstance(controller, ForceController) and out.shape == (3,)
-    with pytest.raises(ValueError, match=r"valid: \['fuzzy', 'heuristic', 'nn', 'pid', 'pid_gains'\]"):
+    with pytest.raises(ValueError, match=r"valid: \['fuzzy', 'heuristic', 'nn', 'pid', 'pid_gains', 'rl'\]"):
         make_force_controller("neural", 0.02)
     path = tmp_path / "h.json"
     path.write_text(json.dumps(HeuristicParams(gamma=5.0).to_dict()))
