@@ -59,9 +59,11 @@ from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
 from hapticsim.replay import stream_file_name
 from hapticsim.systems.glove.predictor import GlovePredictor
+from hapticsim.controllers.policy import default_policy_dir
+from hapticsim.systems.glove.policy_assist import GLOVE_ENV_ID, PolicyAssist
 from hapticsim.systems.glove.replay_bench import replay_trials, run_glove_replay_trial, summarize_replay
 from hapticsim.systems.glove.specs import ASSIST_MODES, AssistSpec, GlovePrediction, HustPrediction, \
-    parse_assist_mode, parse_trial_spec
+    PolicyAssistSpec, is_assist_trial, parse_assist_mode, parse_trial_spec
 
 PARTS: tuple[str, ...] = ("hust", "glove", "assist")
 #: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
@@ -134,18 +136,19 @@ _assist_predictor = assist_predictor
 TRUTH_METRICS: tuple[str, ...] = ("completed", "completion_time_s", "final_error_deg")
 
 
-def assist_provenance(trial: Trial, spec: AssistSpec, backend: str) -> dict[str, Any]:
+def assist_provenance(trial: Trial, spec: AssistSpec | PolicyAssistSpec, backend: str) -> dict[str, Any]:
     """What an assist trial's stream ``provenance`` holds: enough to rebuild its predictor
     and assist on the recorded frames (`replay_bench`)."""
     case = trial.case_dict
-    return {"backend": backend, "trial": trial.key, "seed": trial.seed, "mode": str(spec),
-            "amplification": spec.amplification, "prediction_authority": spec.assisted, "case": case,
-            "grasp": case["grasp"], "impairment": case["impairment"],
+    controller = ({"policy": spec.policy or "packaged default"} if isinstance(spec, PolicyAssistSpec) else
+                  {"amplification": spec.amplification, "prediction_authority": spec.assisted})
+    return {"backend": backend, "trial": trial.key, "seed": trial.seed, "mode": str(spec), **controller,
+            "case": case, "grasp": case["grasp"], "impairment": case["impairment"],
             "predictor": {"kind": "glove_recordings", "seed": int(case["predictor_seed"]),
                           "train_trials": int(case["train_trials"])}}
 
 
-def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
+def run_assist_trial(trial: Trial, spec: AssistSpec | PolicyAssistSpec, want_signals: bool,
                      make_plant: Callable[..., Any] = GloveMujocoPlant,
                      stream_out: str | Path | None = None) -> TrialResult:
     """One reach of an impaired wearer in the glove (SEAs connected), assisted by Eq. 22 or not.
@@ -161,6 +164,8 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
     `truth`, `TRUTH_METRICS` (absent without one): `completed`, `completion_time_s` (mean true
     MCP error within the tolerance, from motion onset) and `final_error_deg` (true MCP angles at
     the end); their names predate the truth split and are pinned by the golden test.
+    A `PolicyAssistSpec` runs the same reach with a trained policy commanding the motors
+    from the frame and P(grasp) (`policy_assist.PolicyAssist`; its w is logged as 0).
     ``make_plant(control_dt_s=, hand=)`` builds the glove plant (a `Plant[GloveFrame,
     GloveCommand]` with ``ctrl_low``/``ctrl_high``; default the MuJoCo one). With
     `stream_out` the episode's stream (`systems.glove.stream`) is written there; an
@@ -169,14 +174,19 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
     case = trial.case_dict
     wearer = SimulatedWearer(float(case["impairment"]))
     plant = make_plant(control_dt_s=0.05, hand=wearer)
-    assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
-                                     plant.ctrl_low, plant.ctrl_high)  # fmt: skip
     predictor = assist_predictor(int(case["predictor_seed"]), int(case["train_trials"]))
-    loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted, stream_out=stream_out)
+    if isinstance(spec, PolicyAssistSpec):
+        policy = PolicyAssist.from_dir(spec.policy or default_policy_dir(GLOVE_ENV_ID), plant.ctrl_low, plant.ctrl_high)
+        loop = GloveAssistLoop(plant, predictor, stream_out=stream_out)
+    else:
+        policy = None
+        assist = ShiftingAuthorityAssist(AssistParams(amplification=spec.amplification, dt_s=plant.control_dt_s),
+                                         plant.ctrl_low, plant.ctrl_high)  # fmt: skip
+        loop = GloveAssistLoop(plant, predictor, assist, prediction_authority=spec.assisted, stream_out=stream_out)
     backend = "sim" if isinstance(plant, GloveMujocoPlant) else type(plant).__name__
     loop.provenance = assist_provenance(trial, spec, backend)
     try:
-        return _assist_episode(loop, wearer, case, trial.seed, want_signals)
+        return _assist_episode(loop, wearer, case, trial.seed, want_signals, policy)
     except BaseException:
         loop.close_stream(complete=False)  # what finished is kept, marked incomplete
         raise
@@ -185,7 +195,7 @@ def run_assist_trial(trial: Trial, spec: AssistSpec, want_signals: bool,
 
 
 def _assist_episode(loop: GloveAssistLoop, wearer: SimulatedWearer, case: dict[str, Any], seed: int,
-                    want_signals: bool) -> TrialResult:
+                    want_signals: bool, policy: PolicyAssist | None = None) -> TrialResult:
     plant, predictor = loop.plant, loop.predictor
     rng = np.random.default_rng(seed)
     frame = loop.reset(seed=int(rng.integers(2**31)))
@@ -200,7 +210,7 @@ def _assist_episode(loop: GloveAssistLoop, wearer: SimulatedWearer, case: dict[s
     w_log, predicted = np.zeros(n), np.zeros(n, dtype=np.int64)
     done_s = math.nan
     for i in range(n):
-        tick = loop.step()
+        tick = loop.step(None if policy is None else policy.command(loop.frame, loop.probabilities))
         frame = tick.frame
         time_s[i], pot[i], sea[i], motor[i] = frame.time_s, frame.mcp_rad, frame.sea_rad, frame.motor_rad
         torque[i], w_log[i], predicted[i] = frame.sea_torque_nm, tick.w, tick.predicted
@@ -355,6 +365,9 @@ class GloveBench:
         parser.add_argument("--assist-train-trials", type=positive_int, default=2,
                             help="recordings per object of the healthy subject the assist's predictor "
                                  "is trained on (default 2)")
+        parser.add_argument("--rl", type=csv_list(str), default=[], metavar="SPEC",
+                            help="trained policies run in the assist part beside the Eq. 22 modes: rl (the "
+                                 "packaged policy) | rl:DIR (from `hapticsim train rl`); default: none")
         parser.add_argument("--figures", default=None, metavar="DIR",
                             help="directory for the PNG figures (default: beside --out, else ./bench_glove_figures)")
         parser.add_argument("--no-figures", action="store_true", help="write no figures")
@@ -393,6 +406,11 @@ class GloveBench:
         if bad or len(set(args.parts)) != len(args.parts):
             raise ConfigError(f"unknown or repeated part(s) {bad or args.parts}; valid: {', '.join(PARTS)}")
         check_assist_options(args.grasps, args.impairments, args.episode, args.completion_tol)
+        for text in getattr(args, "rl", []):
+            spec = parse_trial_spec(text)
+            if not isinstance(spec, PolicyAssistSpec):
+                raise ConfigError(f"--rl {text!r}: expected rl or rl:DIR")
+            PolicyAssist.from_dir(spec.policy or default_policy_dir(GLOVE_ENV_ID), np.zeros(5), np.ones(5))
         if args.glove_split not in SPLITS:
             raise ConfigError(f"unknown --glove-split {args.glove_split!r}; valid: {', '.join(SPLITS)}")
         if args.hust_objects * args.hust_trials < 2:
@@ -414,7 +432,8 @@ class GloveBench:
         if "assist" in args.parts:
             cases = [assist_case(g, i, args.episode, args.completion_tol, args.data_seed, args.assist_train_trials)
                      for i in args.impairments for g in args.grasps]  # fmt: skip
-            trials += make_trials("glove", [str(AssistSpec(False)), str(AssistSpec(True))], cases, range(args.seeds))
+            modes = [str(AssistSpec(False)), str(AssistSpec(True))] + [str(parse_trial_spec(t)) for t in args.rl]
+            trials += make_trials("glove", modes, cases, range(args.seeds))
         return trials, run_glove_bench_trial
 
     def summarize(self, records: list[dict], args: argparse.Namespace) -> str:
@@ -427,7 +446,7 @@ class GloveBench:
                  "data and the paper's glove recordings are not available). See README, 'hapticsim bench glove'."]
         hust = [r for r in records if r.get("controller") == str(HustPrediction()) and r.get("status") == "ok"]
         glove = [r for r in records if r.get("controller") == str(GlovePrediction()) and r.get("status") == "ok"]
-        assist = [r for r in records if r.get("controller") in ASSIST_MODES]
+        assist = [r for r in records if is_assist_trial(r.get("controller"))]
         if hust:
             parts.append(table_i_text(hust))
         if hust or glove:
@@ -556,7 +575,8 @@ def glove_rates(glove: list[dict]) -> tuple[np.ndarray, np.ndarray]:
 def assist_text(assist: list[dict]) -> str:
     rows = []
     by = group(assist, lambda r: (r["case"]["impairment"], r["controller"]))
-    for (impairment, mode), recs in sorted(by.items(), key=lambda kv: (kv[0][0], ASSIST_MODES.index(kv[0][1]))):
+    modes = [*ASSIST_MODES, *sorted({r["controller"] for r in assist} - set(ASSIST_MODES))]
+    for (impairment, mode), recs in sorted(by.items(), key=lambda kv: (kv[0][0], modes.index(kv[0][1]))):
         done = metric_values(recs, "completed")
         rows.append([f"{impairment:g}", mode, f"{100 * done.mean():.0f} % ({int(done.sum())}/{done.size})",
                      _ms(metric_values(recs, "completion_time_s")), _ms(metric_values(recs, "final_error_deg"), 1),
@@ -572,9 +592,9 @@ def assist_text(assist: list[dict]) -> str:
               f"/ {SEA_ARM_M * 1e3:.0f} mm (mean ± SD over grasps x seeds)")]  # fmt: skip
     rows = []
     for (grasp, impairment), recs in group(assist, lambda r: (r["case"]["grasp"], r["case"]["impairment"])).items():
-        cells = {m: metric_values([r for r in recs if r["controller"] == m], "final_error_deg") for m in ASSIST_MODES}
-        rows.append([grasp, f"{impairment:g}"] + [_ms(cells[m], 1) for m in ASSIST_MODES])
-    parts.append(format_table(["grasp", "impairment"] + [f"final error [deg] {m}" for m in ASSIST_MODES], rows,
+        cells = {m: metric_values([r for r in recs if r["controller"] == m], "final_error_deg") for m in modes}
+        rows.append([grasp, f"{impairment:g}"] + [_ms(cells[m], 1) for m in modes])
+    parts.append(format_table(["grasp", "impairment"] + [f"final error [deg] {m}" for m in modes], rows,
                               title="\nPer grasp"))
     if errors:
         parts.append(f"{errors} assist trial(s) failed")

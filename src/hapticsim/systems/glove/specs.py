@@ -7,6 +7,7 @@ stored in `Trial.controller` (results files, ``--resume`` and the golden keys us
     "unassisted"     AssistSpec(False)  w = 0, K = 1: a glove that follows the finger
     "assisted:K"     AssistSpec(True, K)   the same with another amplification K of u_u
     "unassisted:K"   AssistSpec(False, K)  (e.g. "unassisted:2.5": K = 2.5 without prediction)
+    "rl", "rl:DIR"   PolicyAssistSpec   a policy of `hapticsim train rl` commands the motors
 """
 
 from __future__ import annotations
@@ -59,7 +60,18 @@ class AssistSpec:
         return mode if self.gain is None else f"{mode}:{self.gain:g}"
 
 
-GloveTrialSpec = Union[HustPrediction, GlovePrediction, AssistSpec]
+@dataclass(frozen=True)
+class PolicyAssistSpec:
+    """One reach like `AssistSpec`'s with a trained policy commanding the motors
+    (`systems.glove.policy_assist`); ``policy``: its directory, None: the packaged one."""
+
+    policy: str | None = None
+
+    def __str__(self) -> str:
+        return "rl" if self.policy is None else f"rl:{self.policy}"
+
+
+GloveTrialSpec = Union[HustPrediction, GlovePrediction, AssistSpec, PolicyAssistSpec]
 
 #: Every spec, by the string it prints to.
 SPECS: dict[str, GloveTrialSpec] = {str(s): s for s in (HustPrediction(), GlovePrediction(), AssistSpec(False),
@@ -67,8 +79,15 @@ SPECS: dict[str, GloveTrialSpec] = {str(s): s for s in (HustPrediction(), GloveP
 ASSIST_MODES: tuple[str, ...] = (str(AssistSpec(False)), str(AssistSpec(True)))
 
 
+def is_assist_trial(text: str | None) -> bool:
+    """Whether a `Trial.controller` string is an assist-part trial (Eq. 22 modes or a policy)."""
+    return text in ASSIST_MODES or (text is not None and (text == "rl" or text.startswith("rl:")))
+
+
 def parse_trial_spec(text: str) -> GloveTrialSpec:
     """The spec a `Trial.controller` string names; ConfigError listing the valid ones."""
+    if text == "rl" or (text.startswith("rl:") and len(text) > 3):
+        return PolicyAssistSpec(text[3:] or None)
     mode, sep, gain = text.partition(":")
     if sep and mode in ASSIST_MODES:
         try:
@@ -80,7 +99,7 @@ def parse_trial_spec(text: str) -> GloveTrialSpec:
         return SPECS[text]
     except KeyError:
         raise ConfigError(f"unknown glove bench trial kind {text!r}; valid: {', '.join(SPECS)}, "
-                          "assisted:K, unassisted:K") from None
+                          "assisted:K, unassisted:K, rl, rl:DIR") from None
 
 
 def parse_assist_mode(text: str) -> AssistSpec:
