@@ -1,5 +1,6 @@
 """The stream file and the replay plant (hapticsim.replay): format, safety, errors, no MuJoCo."""
 
+import re
 import json
 import subprocess
 import sys
@@ -150,3 +151,23 @@ def test_replay_modules_import_no_mujoco():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("backend, stream, render_mode, message", [
+    ("hw", None, None, "valid: sim, replay"),
+    ("replay", None, None, "needs stream="),
+    ("replay", "t.npz", "rgb_array", "render_mode needs backend='sim'"),
+    ("sim", "t.npz", None, "use stream_out="),
+])
+def test_env_backend_options_are_refused_with_the_valid_choice(backend, stream, render_mode, message):
+    from hapticsim.replay import env_replays
+
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        env_replays(backend, stream, render_mode)
+
+
+def test_env_backend_options_that_work_say_whether_to_replay():
+    from hapticsim.replay import env_replays
+
+    assert env_replays("replay", "t.npz", None) is True
+    assert env_replays("sim", None, "rgb_array") is False

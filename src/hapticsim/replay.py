@@ -45,6 +45,28 @@ STREAM_SCHEMA = 1
 #: Fault a `ReplayPlant` reports once its last recorded frame has been returned.
 END_OF_RECORDING = "end_of_recording"
 
+#: The backends an env can run on (hardware joins them with its own issue).
+ENV_BACKENDS: tuple[str, ...] = ("sim", "replay")
+
+
+def env_replays(backend: str, stream: str | Path | None, render_mode: str | None) -> bool:
+    """Check an env's backend options; True when it is to replay the stream file `stream`.
+
+    ``backend="replay"`` needs ``stream=`` and draws nothing; ``backend="sim"`` takes no
+    ``stream=`` (a stream to write is ``stream_out=``). Every env checks the same way.
+    """
+    if backend not in ENV_BACKENDS:
+        raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(ENV_BACKENDS)}")
+    if backend == "replay":
+        if stream is None:
+            raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
+        if render_mode is not None:
+            raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+        return True
+    if stream is not None:
+        raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
+    return False
+
 FrameT = TypeVar("FrameT")
 CommandT = TypeVar("CommandT")
 

@@ -13,13 +13,13 @@ from gymnasium import spaces
 from hapticsim.errors import ConfigError
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.recording import EpisodeRecording
-from hapticsim.replay import END_OF_RECORDING
+from hapticsim.replay import END_OF_RECORDING, ENV_BACKENDS, env_replays
 from hapticsim.systems.ar10.frames import TRIPOD_FINGERS
 from hapticsim.systems.ar10.task import Ar10TaskParams, Ar10TripodTask
 from hapticsim.validation import render_size
 
 ROLES = ("force_controller", "person")
-BACKENDS = ("sim", "replay")
+BACKENDS = ENV_BACKENDS
 
 
 class Ar10TripodEnv(gym.Env):
@@ -119,8 +119,7 @@ class Ar10TripodEnv(gym.Env):
                  stream_out: str | None = None, recording: str | None = None) -> None:
         if role not in ROLES:
             raise ConfigError(f"unknown role {role!r}; valid: {', '.join(ROLES)}")
-        if backend not in BACKENDS:
-            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
+        replays = env_replays(backend, stream, render_mode)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if not (np.isfinite(max_gain) and max_gain > 0):
@@ -129,15 +128,9 @@ class Ar10TripodEnv(gym.Env):
                                                    and math.isfinite(drop_penalty) and drop_penalty >= 0):
             raise ConfigError(f"drop_penalty must be a finite number >= 0, got {drop_penalty!r}")
         self._size = render_size(width, height)
-        if backend == "replay":
-            if stream is None:
-                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
-            if render_mode is not None:
-                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+        if replays:
             self.task = Ar10TripodTask.from_recording(stream, controller)
         else:
-            if stream is not None:
-                raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
             params = Ar10TaskParams(targets_n=tuple(float(t) for t in targets),
                                     round_duration_s=float(round_duration_s), finger_reference=finger_reference)
             self.task = Ar10TripodTask(object, user=user, controller=controller, params=params)

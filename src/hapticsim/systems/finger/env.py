@@ -15,7 +15,7 @@ from hapticsim.controllers.exploration import NORMAL_ANGLE_METHODS, ExplorationC
 from hapticsim.errors import ConfigError
 from hapticsim.validation import render_size
 from hapticsim.recording import EpisodeRecording
-from hapticsim.replay import END_OF_RECORDING, ReplayEnded
+from hapticsim.replay import END_OF_RECORDING, ENV_BACKENDS, ReplayEnded, env_replays
 from hapticsim.systems.finger.plant import FINGER_OBJECTS, STAGE_MODES, FingerMujocoPlant, JointServoParams
 from hapticsim.systems.finger.protocol import ExplorationSetup
 from hapticsim.systems.finger.stream import FingerReplayPlant
@@ -26,7 +26,7 @@ __all__ = ["FingerExploreEnv", "MAX_TARGET_FORCE_N", "K_MAX", "STEP_RANGE_MM", "
 
 #: Column names of the vector signals an env recording holds.
 RECORDING_LABELS = {"contact_position_mm": ("x_O", "y_O")}
-BACKENDS = ("sim", "replay")
+BACKENDS = ENV_BACKENDS
 
 
 class FingerExploreEnv(gym.Env):
@@ -149,20 +149,12 @@ class FingerExploreEnv(gym.Env):
                  render_mode: str | None = None, width: int = 320, height: int = 240,
                  recording: str | Path | None = None, backend: str = "sim", stream: str | Path | None = None,
                  stream_out: str | Path | None = None) -> None:
-        if backend not in BACKENDS:
-            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
         replay = None
-        if backend == "replay":
-            if stream is None:
-                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
-            if render_mode is not None:
-                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+        if env_replays(backend, stream, render_mode):
             replay = FingerReplayPlant.from_file(stream)
             setup = replay.setup
             object, target_force = setup.get("object"), setup.get("target_force_n")
             normal_angle, stage = setup.get("normal_angle", "radial"), setup.get("stage", stage)
-        elif stream is not None:
-            raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
         if object not in FINGER_OBJECTS:
             raise ConfigError(f"unknown object {object!r}; valid: {', '.join(FINGER_OBJECTS)}")
         if stage not in STAGE_MODES:
