@@ -54,7 +54,7 @@ from hapticsim.prediction.evaluate import PAPER_TABLE_I, SPLITS, EvaluationParam
 from hapticsim.systems.glove.experiment import GLOVE_SHORT_NAMES, PAPER_FIG_11_MEAN, PAPER_FIG_11_SD, \
     PAPER_GLOVE_ACCURACY, GloveDatasetParams, GloveEvaluationParams, assist_predictor, evaluate_glove, \
     generate_glove_dataset, glove_pca_spectrum, one_blas_thread
-from hapticsim.systems.glove.frames import GLOVE_DIGITS
+from hapticsim.systems.glove.frames import GLOVE_DIGITS, SEA_ARM_M
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
 from hapticsim.replay import stream_file_name
@@ -66,9 +66,6 @@ from hapticsim.systems.glove.specs import ASSIST_MODES, AssistSpec, GlovePredict
     PolicyAssistSpec, is_assist_trial, parse_assist_mode, parse_trial_spec
 
 PARTS: tuple[str, ...] = ("hust", "glove", "assist")
-#: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
-#: ``<digit>_sea_link`` anchor of assets/rml_glove): interaction force = SEA torque / arm.
-SEA_ARM_M = 0.015
 #: Rows of the accuracy-vs-motion table.
 TABLE_PERCENTS: tuple[int, ...] = (10, 20, 25, 30, 40, 50, 60, 70, 75, 80, 90, 100)
 DIGITS = GLOVE_DIGITS  # former name, kept importable

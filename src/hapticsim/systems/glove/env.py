@@ -16,7 +16,7 @@ from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer, WearerPar
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.recording import EpisodeRecording
 from hapticsim.replay import END_OF_RECORDING
-from hapticsim.systems.glove.frames import GLOVE_DIGITS, GloveCommand, GloveFrame
+from hapticsim.systems.glove.frames import GLOVE_DIGITS, SEA_ARM_M, GloveCommand, GloveFrame
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
 from hapticsim.systems.glove.predictor import make_glove_predictor
@@ -25,6 +25,9 @@ from hapticsim.systems.glove.stream import GloveReplayPlant
 __all__ = ["RmlGloveEnv", "make_glove_predictor"]
 
 BACKENDS = ("sim", "replay")
+#: Default weight of the interaction force against the MCP error [rad per N]: 2 deg per N,
+#: the completion tolerance (10 deg) over the transparent glove's peak force (about 5 N).
+FORCE_WEIGHT_RAD_PER_N = math.radians(10.0) / 5.0
 
 
 class RmlGloveEnv(gym.Env):
@@ -78,9 +81,14 @@ class RmlGloveEnv(gym.Env):
     ## Rewards
     `reward = grasp + force`, from the frame only (as a real glove measures it): grasp =
     -mean |q_pot - q*| [rad] of the MCP potentiometers against the intended grasp's targets;
-    force = -`force_weight` * mean |tau_SEA| [N m], the spring torque between glove and finger
-    (the interaction force). Both terms are in `info`; so is ``true_mcp_rad`` (the plant's
-    `truth`, absent when it has none).
+    force = -`force_weight_rad_per_n` * mean |tau_SEA| / `SEA_ARM_M` [N], the interaction
+    force between glove and finger at the SEA's 15 mm arm, on the scale of the bench's
+    ``peak_force_n``. The default weight, 2 deg (0.0349 rad) per N, puts each term over its
+    bench scale: the MCP error over the bench's completion tolerance (10 deg, what counts as
+    reached), the force over what the wearer alone pushes moving the transparent glove (about
+    5 N peak, the bench's unassisted rows); so doubling the wearer's own interaction force
+    costs as much as missing the grasp by the completion tolerance. Both terms are in `info`;
+    so is ``true_mcp_rad`` (the plant's `truth`, absent when it has none).
 
     ## Starting State
     Keyframe `open` (hand straight, motors at 0); the wearer starts moving 0.1 s later with a
@@ -92,7 +100,7 @@ class RmlGloveEnv(gym.Env):
 
     ## Arguments
     grasp (None | "medium_cylinder" | "ring" | "tripod" | "quadpod" | "ventral"), impairment
-    in [0, 1), observe_prediction (bool), episode_s, force_weight, render_mode
+    in [0, 1), observe_prediction (bool), episode_s, force_weight_rad_per_n, render_mode
     (None | "rgb_array"), width, height, recording (None | a Rerun ``.rrd`` path: per episode
     ``glove/episode_<k>/`` the MCP potentiometers, the target, the SEA deflection and the motor
     [rad] per digit, and with ``observe_prediction`` w and the predicted grasp's index).
@@ -107,13 +115,15 @@ class RmlGloveEnv(gym.Env):
     ## Version History
     v0: first version. Since issue 10 the grasp term of the reward reads the potentiometers
     (it read the true MCP angles), and ``recording=``, ``backend``, ``stream`` and
-    ``stream_out`` exist.
+    ``stream_out`` exist. Since issue 12 the force term is in newtons at the SEA arm
+    (``force_weight_rad_per_n``, default 2 deg per N; it was ``force_weight=1`` per N m of
+    SEA torque, 0.86 deg per N, under which a PPO policy pushed 20 N to reach faster).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, grasp: str | None = None, impairment: float = 0.5, observe_prediction: bool = False,
-                 episode_s: float = 3.0, force_weight: float = 1.0, render_mode: str | None = None,
+                 episode_s: float = 3.0, force_weight_rad_per_n: float = FORCE_WEIGHT_RAD_PER_N, render_mode: str | None = None,
                  width: int = 320, height: int = 240, recording: str | Path | None = None,
                  backend: str = "sim", stream: str | Path | None = None, stream_out: str | Path | None = None) -> None:
         if backend not in BACKENDS:
@@ -135,13 +145,13 @@ class RmlGloveEnv(gym.Env):
             raise ConfigError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         if not (math.isfinite(episode_s) and episode_s > 0):
             raise ConfigError(f"episode_s must be > 0, got {episode_s}")
-        if not (math.isfinite(force_weight) and force_weight >= 0):
-            raise ConfigError(f"force_weight must be >= 0, got {force_weight}")
+        if not (math.isfinite(force_weight_rad_per_n) and force_weight_rad_per_n >= 0):
+            raise ConfigError(f"force_weight_rad_per_n must be >= 0, got {force_weight_rad_per_n}")
         self.wearer = SimulatedWearer(impairment, WearerParams())  # validates impairment
         self.impairment = self.wearer.impairment
         self.grasp = grasp
         self.observe_prediction = bool(observe_prediction)
-        self.force_weight = float(force_weight)
+        self.force_weight_rad_per_n = float(force_weight_rad_per_n)
         self.backend = backend
         self.stream_out = None if stream_out is None else Path(stream_out)
         self._episode = -1
@@ -236,7 +246,7 @@ class RmlGloveEnv(gym.Env):
         self._steps += 1
         self._record()
         grasp_term = -float(np.mean(np.abs(self._frame.mcp_rad - self.wearer.target_rad)))
-        force_term = -self.force_weight * float(np.mean(np.abs(self._frame.sea_torque_nm)))
+        force_term = -self.force_weight_rad_per_n * float(np.mean(np.abs(self._frame.sea_torque_nm))) / SEA_ARM_M
         truncated = self._steps >= self.max_steps or END_OF_RECORDING in self.plant.status().faults
         if truncated:
             self.loop.close_stream()

@@ -22,6 +22,9 @@ from hapticsim.plant import readonly_float_array
 
 #: Digit order of every per-digit array (actuator order of the MJCF).
 GLOVE_DIGITS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
+#: Distance of the SEA's connection to the proximal phalanx from the MCP axis [m] (the
+#: ``<digit>_sea_link`` anchor of assets/rml_glove): interaction force = SEA torque / arm.
+SEA_ARM_M = 0.015
 
 
 @dataclass(frozen=True)
