@@ -10,7 +10,8 @@ from env_battery import rollout as shared_rollout
 
 import hapticsim  # noqa: F401  (registers the envs)
 from hapticsim.controllers.assist import AssistParams, ShiftingAuthorityAssist
-from hapticsim.systems.glove.env import RmlGloveEnv
+from hapticsim.errors import ConfigError
+from hapticsim.systems.glove.env import FORCE_WEIGHT_RAD_PER_N, RmlGloveEnv
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer
 from hapticsim.systems.glove.frames import GloveCommand, GloveFrame
 from hapticsim.systems.glove.plant import GloveMujocoPlant
@@ -63,6 +64,23 @@ def test_reward_is_sum_of_terms_and_episode_truncates():
         if truncated:
             break
     assert steps == 20  # 1 s at 20 Hz
+
+
+def test_force_term_is_newtons_times_the_weight():
+    """Issue 12: the force term is weight x interaction force [N]; the grasp term ignores it."""
+    assert FORCE_WEIGHT_RAD_PER_N == pytest.approx(np.radians(2.0))  # 2 deg per N
+    infos = {}
+    for weight in (FORCE_WEIGHT_RAD_PER_N, 3 * FORCE_WEIGHT_RAD_PER_N):
+        env = RmlGloveEnv(grasp="tripod", episode_s=0.5, force_weight_rad_per_n=weight)
+        env.reset(seed=3)
+        infos[weight] = [env.step(np.ones(5))[4] for _ in range(10)]
+    slow, fast = infos.values()
+    assert any(i["reward_force"] < 0 for i in slow)
+    for a, b in zip(slow, fast):
+        assert b["reward_grasp"] == a["reward_grasp"]
+        assert b["reward_force"] == pytest.approx(3 * a["reward_force"])
+    with pytest.raises(ConfigError, match="force_weight_rad_per_n"):
+        RmlGloveEnv(force_weight_rad_per_n=-1.0)
 
 
 def _doc_table(section):
