@@ -15,7 +15,7 @@ from hapticsim.validation import render_size
 from hapticsim.human.wearer import GLOVE_GRASP_NAMES, SimulatedWearer, WearerParams
 from hapticsim.mujoco_io import OffscreenCamera
 from hapticsim.recording import EpisodeRecording
-from hapticsim.replay import END_OF_RECORDING
+from hapticsim.replay import END_OF_RECORDING, ENV_BACKENDS, env_replays
 from hapticsim.systems.glove.frames import GLOVE_DIGITS, SEA_ARM_M, GloveCommand, GloveFrame
 from hapticsim.systems.glove.loop import GloveAssistLoop
 from hapticsim.systems.glove.plant import GloveMujocoPlant
@@ -24,7 +24,7 @@ from hapticsim.systems.glove.stream import GloveReplayPlant
 
 __all__ = ["RmlGloveEnv", "make_glove_predictor"]
 
-BACKENDS = ("sim", "replay")
+BACKENDS = ENV_BACKENDS
 #: Default weight of the interaction force against the MCP error [rad per N]: 2 deg per N,
 #: the completion tolerance (10 deg) over the transparent glove's peak force (about 5 N).
 FORCE_WEIGHT_RAD_PER_N = math.radians(10.0) / 5.0
@@ -126,19 +126,11 @@ class RmlGloveEnv(gym.Env):
                  episode_s: float = 3.0, force_weight_rad_per_n: float = FORCE_WEIGHT_RAD_PER_N, render_mode: str | None = None,
                  width: int = 320, height: int = 240, recording: str | Path | None = None,
                  backend: str = "sim", stream: str | Path | None = None, stream_out: str | Path | None = None) -> None:
-        if backend not in BACKENDS:
-            raise ConfigError(f"backend {backend!r} is not available in this version; valid: {', '.join(BACKENDS)}")
         replay = None
-        if backend == "replay":
-            if stream is None:
-                raise ConfigError("backend='replay' needs stream='FILE.npz' (a recorded run)")
-            if render_mode is not None:
-                raise ConfigError("render_mode needs backend='sim' (a replay has no scene to draw)")
+        if env_replays(backend, stream, render_mode):
             replay = GloveReplayPlant.from_file(stream)
             grasp = replay.protocol.get("grasp", grasp)
             impairment = float(replay.protocol.get("impairment", impairment))
-        elif stream is not None:
-            raise ConfigError("stream= is the recording of backend='replay'; use stream_out= to save one")
         if grasp is not None and grasp not in GLOVE_GRASP_NAMES:
             raise ConfigError(f"unknown grasp {grasp!r}; valid: None, {', '.join(GLOVE_GRASP_NAMES)}")
         if render_mode not in (None, *self.metadata["render_modes"]):
