@@ -114,7 +114,9 @@ def _sweep(references, controllers, objects, duration_s):
     return {(r["controller"], r["case"]["targets"][0], r["case"]["object"]): r["metrics"] for r in records}
 
 
-def _check_sweep(results, references, objects, envelope=(0.5, 8.0)):
+def _check_sweep(results, references, objects, envelope=(0.5, 8.0)) -> int:
+    """Check every cell; return how many the teacher held (and so the NN had to hold)."""
+    held = 0
     for ref in references:
         for obj in objects:
             fuzzy, nn = results[("fuzzy", ref, obj)], results[("nn", ref, obj)]
@@ -124,6 +126,8 @@ def _check_sweep(results, references, objects, envelope=(0.5, 8.0)):
                 assert not nn["dropped"], (ref, obj)
                 # inside the envelope the network itself tracks, within a factor of its teacher
                 assert nn["rmse_n"] < max(3 * fuzzy["rmse_n"], 0.05), (ref, obj, nn["rmse_n"], fuzzy["rmse_n"])
+                held += 1
+    return held
 
 
 def test_reference_sweep_nn_holds_wherever_its_teacher_holds():
@@ -138,7 +142,9 @@ def test_reference_sweep_nn_holds_wherever_its_teacher_holds():
 def test_reference_sweep_every_object_over_the_accepted_range():
     references = (0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.5, 2.5, 4.0, 6.0, 9.0, 12.0, 16.0, 25.0, 35.0)
     objects = ["cube", "cylinder", "sphere"]
-    _check_sweep(_sweep(references, ["fuzzy", "nn"], objects, 10.0), references, objects)
+    held = _check_sweep(_sweep(references, ["fuzzy", "nn"], objects, 10.0), references, objects)
+    # the teacher holds everywhere but at the lowest references (it drops the cube and cylinder at 0.3 N)
+    assert held >= len(references) * len(objects) - 3, held
 
 
 def test_bench_warns_once_about_references_outside_the_envelope(tmp_path):

@@ -57,11 +57,15 @@ heuristic_like = st.fixed_dictionaries({}, optional={"k_bar": json_values, "gamm
                                                      "f_bar_n": json_values})
 
 
-def _loads_or_our_error(call) -> None:
+def _loads_or_our_error(call):
+    """(loaded object, None) or (None, our error); any other exception fails the test.
+
+    LoadError is a ConfigError: the CLI prints it as one "hapticsim: error:" line.
+    """
     try:
-        call()
-    except ConfigError:
-        pass  # LoadError is a ConfigError: one "hapticsim: error:" line
+        return call(), None
+    except ConfigError as exc:
+        return None, exc
 
 
 @SETTINGS
@@ -75,7 +79,12 @@ def _loads_or_our_error(call) -> None:
 def test_any_parameter_file_loads_or_is_our_error(tmp_path, content):
     path = write(tmp_path, "p.json", content if isinstance(content, bytes) else content.encode("utf-8", "replace"))
     for spec in ("fuzzy", "heuristic"):
-        _loads_or_our_error(lambda: make_force_controller(f"{spec}:{path}", 0.02))
+        controller, error = _loads_or_our_error(lambda: make_force_controller(f"{spec}:{path}", 0.02))
+        if error is not None:
+            assert path.name in str(error), error  # the message names the file
+        else:  # what loads must work: finite gains for a plausible reading
+            gains = np.asarray(controller(np.full(3, 1.0), np.array([0.9, 0.5, 0.5])), dtype=float)
+            assert gains.shape == (3,) and np.all(np.isfinite(gains)), gains
 
 
 def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
@@ -113,7 +122,12 @@ def test_any_model_file_loads_or_is_our_error(tmp_path, data):
         full = _npz_bytes(arrays)
         content = full[: data.draw(st.integers(0, len(full) - 1))]
     path = write(tmp_path, "m.npz", content)
-    _loads_or_our_error(lambda: NnModel.load(path))
+    model, error = _loads_or_our_error(lambda: NnModel.load(path))
+    if error is not None:
+        assert path.name in str(error), error
+    else:  # only a file whose weights are all finite and bounded loads
+        weights = (model.W1, model.b1, model.W2, model.b2, model.W_out, model.b_out)
+        assert all(np.all(np.isfinite(w)) and np.all(np.abs(w) <= 1e6) for w in weights), path
 
 
 def _mutations(valid: dict):
@@ -146,7 +160,11 @@ def test_any_session_file_loads_or_is_our_error(tmp_path, data):
         except (KeyError, IndexError, TypeError):
             continue  # an earlier mutation changed the shape above this path
     path = write(tmp_path, "s.json", json.dumps(session).encode())
-    _loads_or_our_error(lambda: load_session(path))
+    loaded, error = _loads_or_our_error(lambda: load_session(path))
+    if error is not None:
+        assert path.name in str(error), error
+    else:  # a session that loads holds a finite history of answered queries
+        assert isinstance(loaded.history, list), type(loaded.history)
 
 
 def _toy(trial, want_signals):

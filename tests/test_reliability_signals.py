@@ -127,7 +127,7 @@ class Run:
                 pass
         self.proc.communicate()
 
-    def check_stopped_cleanly(self, code: int, err: str, signum: int) -> None:
+    def check_stopped_cleanly(self, code: int, err: str, signum: int) -> list[dict]:
         assert code == 128 + signum, err
         assert "Traceback" not in err and "Exception ignored" not in err, err
         assert err.count("interrupted") == 1, err
@@ -139,6 +139,7 @@ class Run:
         workers = self.workers()
         assert len(workers) == self.jobs if self.jobs > 1 else workers == set()
         _wait_for(lambda: not any(_alive(pid) for pid in workers), "the workers to be gone", timeout_s=10)
+        return records
 
 
 SIGNALS = [
@@ -163,7 +164,8 @@ def test_signal_to_the_process_group_keeps_finished_rows(tmp_path, jobs, signals
     except BaseException:
         run.kill()
         raise
-    run.check_stopped_cleanly(code, err, signals[0])
+    records = run.check_stopped_cleanly(code, err, signals[0])
+    assert len(records) == FREE and code == 128 + signals[0]
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
@@ -178,7 +180,8 @@ def test_signal_to_the_main_process_only_leaves_no_worker(tmp_path, jobs, signum
     except BaseException:
         run.kill()
         raise
-    run.check_stopped_cleanly(code, err, signum)
+    records = run.check_stopped_cleanly(code, err, signum)
+    assert len(records) == FREE and code == 128 + signum
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
