@@ -24,7 +24,9 @@ from hapticsim.systems.ar10.tuning import TuneGlispConfig, load_session, start_s
 hypothesis = pytest.importorskip("hypothesis")  # in the test extra (constraints.txt pins it)
 from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
 
-SETTINGS = settings(max_examples=60, deadline=None, database=None,
+# derandomize: the same examples on every run, so CI cannot pass once and fail the next time;
+# run with more examples by hand when a loader changes.
+SETTINGS = settings(max_examples=60, deadline=None, database=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
 DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "src" / "hapticsim" / "data" / "nn_default.npz"
 

@@ -134,7 +134,8 @@ class GlispSession:
         if not isinstance(data, dict) or data.get("kind") != SESSION_KIND:
             raise LoadError(f"{str(path)!r} is not a GLISp tuning session (kind {SESSION_KIND!r})")
         if data.get("schema") != SESSION_SCHEMA:
-            raise LoadError(f"session schema {data.get('schema')!r} is not supported (this is {SESSION_SCHEMA})")
+            raise LoadError(f"session file {str(path)!r}: schema {data.get('schema')!r} is not supported "
+                            f"(this is {SESSION_SCHEMA})")
         for name in ("config", "optimizer"):
             if name not in data:
                 raise where.error(name, "a JSON object", "nothing (the field is missing)")
